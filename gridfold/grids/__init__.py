@@ -1,0 +1,21 @@
+"""Structured grids in material (reference) coordinates.
+
+A :class:`MaterialGrid` couples a py-pde :class:`~pde.CartesianGrid` over *logical*
+coordinates (cell-index units, so cell ``(i, j)`` is centred at ``(i + 1/2, j + 1/2)``) with a
+:class:`~gridfold.grids.mapping.TensorMapping` that places each node (cell corner) in the
+physical reference domain. Axis 0 runs along the cortical surface (tangential), axis 1 across
+it (radial); the cortex is the top ``cortex_cells`` rows of axis 1.
+"""
+
+from .mapping import RectangleMapping, TensorMapping, graded_core_nodes
+from .material_grid import CORE, CORTEX, MaterialGrid, rectangle_grid
+
+__all__ = [
+    "CORE",
+    "CORTEX",
+    "MaterialGrid",
+    "RectangleMapping",
+    "TensorMapping",
+    "graded_core_nodes",
+    "rectangle_grid",
+]

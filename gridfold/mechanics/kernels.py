@@ -1,0 +1,382 @@
+"""Numba kernels of the discrete hyperelastic energy (paper eqs 1-3) and its derivatives.
+
+Orchestration (which cells, which degrees of freedom, where in the CSR pattern) lives in
+:mod:`gridfold.mechanics.operator`; this module only computes.
+
+Per cell the energy is ``sum_q w_q det(G) W(Fbar_q G^-1)`` over the 2x2 Gauss points ``q`` of
+the bilinear cell, with the F-bar deformation gradient ``Fbar_q = (J_0/J_q)^(1/d) F_q``
+(``J_0`` at the cell centre, ``d`` the number of stretched directions: 2 in plane strain,
+3 axisymmetric). Full quadrature leaves no zero-energy mode; the volumetric energy sees only
+``J_0``, one constraint per cell, so near-incompressibility does not lock. Residual and
+tangent are the exact first and second derivatives of this discrete energy, so the tangent is
+symmetric (unlike the classical F-bar tangent, which differentiates the virtual work instead).
+
+With ``s = |F G^-1|^2`` over the stretched directions, ``e`` the passive part of ``I1``
+(``F_zz = G_zz = 1`` in plane strain, so ``e = 1``; ``e = 0`` axisymmetric, where the hoop
+stretch is active), ``g = det G``, ``p = 2/d`` and ``a = p - 2/3``, eq 3 becomes
+
+    phi(s, J, J0) = (mu/2) g^(5/3) (s J0^a J^-p + e J0^(-2/3)) - 3 g mu / 2
+                    + kappa/(2 g) (J0 - g)^2,
+
+whose derivatives in (s, J, J0) are closed forms; the chain rule through the linear maps
+``f_q = B_q x_e`` (f = F11, F12, F21, F22, F33) gives the cell's gradient and Hessian.
+"""
+
+import numpy as np
+from numba import prange
+
+from .._jit import jit
+
+N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
+CENTRE = 4
+
+
+@jit
+def potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
+    """phi(s, J, J0) and its first and second derivatives (see module docstring).
+
+    Returns
+    -------
+    tuple
+        (phi, d (3,), h (3, 3)) in the variable order (s, J, J0).
+    """
+    c = 0.5 * mu * g ** (5.0 / 3.0)
+    j0a = jac0**a
+    jp = jac ** (-p)
+    t1 = c * s * j0a * jp
+    phi = t1 + c * e * jac0 ** (-2.0 / 3.0) - 1.5 * g * mu + 0.5 * kappa / g * (jac0 - g) ** 2
+    d = np.empty(3)
+    h = np.zeros((3, 3))
+    d[0] = c * j0a * jp
+    d[1] = -p * t1 / jac
+    d[2] = a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0) + kappa / g * (jac0 - g)
+    h[0, 1] = h[1, 0] = -p * d[0] / jac
+    h[0, 2] = h[2, 0] = a * d[0] / jac0
+    h[1, 1] = p * (p + 1.0) * t1 / jac**2
+    h[1, 2] = h[2, 1] = -p * a * t1 / (jac * jac0)
+    h[2, 2] = a * (a - 1.0) * t1 / jac0**2 + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0) + kappa / g
+    return phi, d, h
+
+
+@jit
+def _point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
+    """Fill b (5, 8) with df/dx_e at one point and return f (5,)."""
+    f = np.zeros(5)
+    b[:, :] = 0.0
+    for node in range(4):
+        for i in range(2):
+            for k in range(2):
+                f[2 * i + k] += xe[node, i] * dndx[node, k]
+                b[2 * i + k, 2 * node + i] = dndx[node, k]
+    if axisymmetric:
+        for node in range(4):
+            f[4] += n_q[node] * xe[node, 0] * inv_radius
+            b[4, 2 * node] = n_q[node] * inv_radius
+    else:
+        f[4] = 1.0
+    return f
+
+
+@jit
+def _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
+    """s = |F G^-1|^2 (stretched part) and J = det F with their f-derivatives."""
+    f11, f12, f21, f22, f33 = f[0], f[1], f[2], f[3], f[4]
+    s = 0.0
+    ds[:] = 0.0
+    hs[:, :] = 0.0
+    for i in range(2):
+        for k in range(2):
+            fm = f[2 * i] * m[0, k] + f[2 * i + 1] * m[1, k]
+            s += fm * f[2 * i + k]
+            ds[2 * i + k] = 2.0 * fm
+            for n in range(2):
+                hs[2 * i + k, 2 * i + n] = 2.0 * m[k, n]
+    det2 = f11 * f22 - f12 * f21
+    jac = det2 * f33
+    dj[0] = f22 * f33
+    dj[1] = -f21 * f33
+    dj[2] = -f12 * f33
+    dj[3] = f11 * f33
+    dj[4] = det2
+    hj[:, :] = 0.0
+    hj[0, 3] = hj[3, 0] = f33
+    hj[1, 2] = hj[2, 1] = -f33
+    if axisymmetric:
+        s += f33 * f33 * g33_inv2
+        ds[4] = 2.0 * f33 * g33_inv2
+        hs[4, 4] = 2.0 * g33_inv2
+        hj[0, 4] = hj[4, 0] = f22
+        hj[3, 4] = hj[4, 3] = f11
+        hj[1, 4] = hj[4, 1] = -f21
+        hj[2, 4] = hj[4, 2] = -f12
+    return s, jac
+
+
+@jit
+def _add_btab(b, h, scale, out):
+    """out += scale * b.T @ h @ b for b (5, 8), h (5, 5), in plain loops (no BLAS call)."""
+    hb = np.zeros((5, 8))
+    for i in range(5):
+        for j in range(5):
+            hij = h[i, j]
+            if hij != 0.0:
+                for c in range(8):
+                    hb[i, c] += hij * b[j, c]
+    for i in range(5):
+        for r in range(8):
+            bir = b[i, r] * scale
+            if bir != 0.0:
+                for c in range(8):
+                    out[r, c] += bir * hb[i, c]
+
+
+@jit
+def _bt_vector(b, v, out):
+    """out = b.T @ v for b (5, 8)."""
+    for r in range(8):
+        acc = 0.0
+        for i in range(5):
+            acc += b[i, r] * v[i]
+        out[r] = acc
+
+
+@jit
+def cell_energy(
+    xe,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    want_grad,
+    want_hess,
+    grad,
+    hess,
+):
+    """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked.
+
+    Returns ``inf`` for an inverted cell (J <= 0 at a Gauss point or at the centre).
+    """
+    inv_gr = 1.0 / growth_r
+    inv_gt = 1.0 / growth_t
+    m = np.empty((2, 2))
+    for k in range(2):
+        for n in range(2):
+            m[k, n] = inv_gr**2 * e_r[k] * e_r[n] + inv_gt**2 * e_t[k] * e_t[n]
+    if axisymmetric:
+        g = growth_r * growth_t * growth_t
+        g33_inv2 = inv_gt * inv_gt
+        p, a, e = 2.0 / 3.0, 0.0, 0.0
+    else:
+        g = growth_r * growth_t
+        g33_inv2 = 1.0
+        p, a, e = 1.0, 1.0 / 3.0, 1.0
+
+    b = np.empty((5, 8))
+    ds = np.empty(5)
+    hs = np.empty((5, 5))
+    dj = np.empty(5)
+    hj = np.empty((5, 5))
+    ds_x = np.empty(8)
+    dj_x = np.empty(8)
+    dj0_x = np.empty(8)
+    # the centre point gives J0 and its x-derivatives, shared by all Gauss points
+    b0 = np.empty((5, 8))
+    hj0 = np.empty((5, 5))
+    f0 = _point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
+    _, jac0 = _invariant_derivatives(f0, m, g33_inv2, axisymmetric, ds, hs, dj, hj0)
+    if not jac0 > 0.0:
+        return np.inf
+    _bt_vector(b0, dj, dj0_x)
+
+    energy = 0.0
+    if want_grad:
+        grad[:] = 0.0
+    if want_hess:
+        hess[:, :] = 0.0
+    htot = np.empty((5, 5))
+    weight_dphi_dj0 = 0.0
+    for q in range(4):
+        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
+        if not jac > 0.0:
+            return np.inf
+        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        w = weights[q]
+        energy += w * phi
+        if not (want_grad or want_hess):
+            continue
+        _bt_vector(b, ds, ds_x)
+        _bt_vector(b, dj, dj_x)
+        if want_grad:
+            for r in range(8):
+                grad[r] += w * (d[0] * ds_x[r] + d[1] * dj_x[r] + d[2] * dj0_x[r])
+        if want_hess:
+            weight_dphi_dj0 += w * d[2]
+            for i in range(5):
+                for j in range(5):
+                    htot[i, j] = d[0] * hs[i, j] + d[1] * hj[i, j]
+            _add_btab(b, htot, w, hess)
+            for r in range(8):
+                v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
+                for c in range(8):
+                    u0, u1, u2 = ds_x[c], dj_x[c], dj0_x[c]
+                    hess[r, c] += w * (
+                        h[0, 1] * (v0 * u1 + v1 * u0)
+                        + h[0, 2] * (v0 * u2 + v2 * u0)
+                        + h[1, 1] * v1 * u1
+                        + h[1, 2] * (v1 * u2 + v2 * u1)
+                        + h[2, 2] * v2 * u2
+                    )
+    if want_hess:
+        _add_btab(b0, hj0, weight_dphi_dj0, hess)
+    return energy
+
+
+def _assemble(
+    cells,
+    x,
+    connectivity,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    dof_map,
+    csr_pos,
+    want_grad,
+    want_hess,
+    residual,
+    data,
+):
+    """Add the energy, residual and tangent of ``cells`` (cells of one colour when parallel:
+    no two share a node, so the scatter has no race)."""
+    energy = 0.0
+    for idx in prange(cells.shape[0]):
+        cell = cells[idx]
+        xe = np.empty((4, 2))
+        for node in range(4):
+            xe[node, 0] = x[connectivity[cell, node], 0]
+            xe[node, 1] = x[connectivity[cell, node], 1]
+        grad = np.empty(8)
+        hess = np.empty((8, 8))
+        energy += cell_energy(
+            xe,
+            dndx[cell],
+            n_pts,
+            weights[cell],
+            inv_radius[cell],
+            growth_r[cell],
+            growth_t[cell],
+            e_r[cell],
+            e_t[cell],
+            mu[cell],
+            kappa[cell],
+            axisymmetric,
+            want_grad,
+            want_hess,
+            grad,
+            hess,
+        )
+        if want_grad:
+            for r in range(8):
+                dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
+                if dof >= 0:
+                    residual[dof] += grad[r]
+        if want_hess:
+            for r in range(8):
+                for c in range(8):
+                    pos = csr_pos[cell, r, c]
+                    if pos >= 0:
+                        data[pos] += hess[r, c]
+    return energy
+
+
+assemble_serial = jit(_assemble)
+assemble_parallel = jit(_assemble, parallel=True)
+
+
+@jit
+def cell_stress(
+    x,
+    connectivity,
+    dndx_centre,
+    n_centre,
+    inv_radius_centre,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    out,
+):
+    """Cauchy stress (eq 2) at each cell centre and its normal/shear parts along the material
+    directions carried by the deformation.
+
+    ``out`` (n_cells, 7) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in
+    plane strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
+    and sigma_rt = n_r.sigma.n_t with n_r = F e_r/|F e_r|, n_t = F e_t/|F e_t|.
+    """
+    b = np.empty((5, 8))
+    xe = np.empty((4, 2))
+    for cell in range(connectivity.shape[0]):
+        for node in range(4):
+            xe[node, 0] = x[connectivity[cell, node], 0]
+            xe[node, 1] = x[connectivity[cell, node], 1]
+        f = _point_operator(
+            b, xe, dndx_centre[cell], n_centre, inv_radius_centre[cell], axisymmetric
+        )
+        er = e_r[cell]
+        et = e_t[cell]
+        # G^-1 in the x-y basis (at the centre F-bar equals F)
+        ginv = np.empty((2, 2))
+        for k in range(2):
+            for n in range(2):
+                ginv[k, n] = er[k] * er[n] / growth_r[cell] + et[k] * et[n] / growth_t[cell]
+        fe = np.zeros((3, 3))
+        for i in range(2):
+            for k in range(2):
+                fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+        fe[2, 2] = f[4] / growth_t[cell] if axisymmetric else 1.0
+        jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
+        bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
+        for i in range(3):
+            for j in range(3):
+                for k in range(3):
+                    bl[i, j] += fe[i, k] * fe[j, k]
+        i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+        iso = mu[cell] * jac ** (-5.0 / 3.0)
+        vol = kappa[cell] * (jac - 1.0)
+        sig = iso * bl
+        for i in range(3):
+            sig[i, i] += vol - iso * i1 / 3.0
+        nr0 = f[0] * er[0] + f[1] * er[1]
+        nr1 = f[2] * er[0] + f[3] * er[1]
+        nt0 = f[0] * et[0] + f[1] * et[1]
+        nt1 = f[2] * et[0] + f[3] * et[1]
+        lr = np.sqrt(nr0 * nr0 + nr1 * nr1)
+        lt = np.sqrt(nt0 * nt0 + nt1 * nt1)
+        nr0, nr1, nt0, nt1 = nr0 / lr, nr1 / lr, nt0 / lt, nt1 / lt
+        out[cell, 0] = sig[0, 0]
+        out[cell, 1] = sig[1, 1]
+        out[cell, 2] = sig[0, 1]
+        out[cell, 3] = sig[2, 2]
+        out[cell, 4] = sig[0, 0] * nr0 * nr0 + 2 * sig[0, 1] * nr0 * nr1 + sig[1, 1] * nr1 * nr1
+        out[cell, 5] = sig[0, 0] * nt0 * nt0 + 2 * sig[0, 1] * nt0 * nt1 + sig[1, 1] * nt1 * nt1
+        out[cell, 6] = (
+            sig[0, 0] * nr0 * nt0 + sig[0, 1] * (nr0 * nt1 + nr1 * nt0) + sig[1, 1] * nr1 * nt1
+        )

@@ -1,0 +1,163 @@
+"""Sparse Newton with a backtracking line search for the equilibrium dE/du = 0."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .linear_solvers import LinearSolver
+from .operator import HyperelasticOperator
+
+
+class ConvergenceError(RuntimeError):
+    """Newton did not reach equilibrium.
+
+    Attributes
+    ----------
+    report : NewtonReport
+        How far it got (iterations, residual history, reason). The caller's state is left
+        as it was before the solve.
+    """
+
+    def __init__(self, msg: str, report: NewtonReport):
+        super().__init__(msg)
+        self.report = report
+
+
+@dataclass
+class NewtonReport:
+    """What one equilibrium solve did."""
+
+    converged: bool = False
+    iterations: int = 0
+    residual_norms: list[float] = field(default_factory=list)
+    step_lengths: list[float] = field(default_factory=list)
+    increment_norm: float = np.inf
+    reason: str = ""
+    time_assembly: float = 0.0
+    time_linear_solve: float = 0.0
+
+
+@dataclass
+class NewtonSolver:
+    """Newton's method on the discrete energy of a :class:`HyperelasticOperator`.
+
+    Converged when ``|R| <= residual_tol * force_scale`` (see
+    :attr:`HyperelasticOperator.force_scale`), or when the last full increment is below
+    ``increment_tol`` times the smallest cell size while ``|R|`` is within 1e3 of that
+    tolerance (round-off floor on large grids).
+
+    The line search halves the step until the energy decreases by the Armijo condition (when
+    the Newton step is a descent direction) or the residual norm decreases by the factor
+    ``1 - 1e-4 alpha``; a step that inverts a cell is cut as well.
+
+    Parameters
+    ----------
+    residual_tol, increment_tol : float
+        Relative tolerances on residual and increment.
+    max_iterations : int
+        Newton iterations before giving up.
+    max_halvings : int
+        Line-search halvings before giving up.
+    linear_solver : str or LinearSolver
+        Name from :meth:`LinearSolver.registered` or an instance.
+    """
+
+    residual_tol: float = 1e-9
+    increment_tol: float = 1e-10
+    max_iterations: int = 25
+    max_halvings: int = 12
+    linear_solver: str | LinearSolver = "superlu"
+
+    def __post_init__(self):
+        if isinstance(self.linear_solver, str):
+            self.linear_solver = LinearSolver.from_name(self.linear_solver)
+
+    def solve(self, op: HyperelasticOperator, u0: np.ndarray) -> tuple[np.ndarray, NewtonReport]:
+        """Equilibrium positions starting from ``u0`` (not modified).
+
+        Raises
+        ------
+        ConvergenceError
+            When the iteration limit is reached, the line search fails, or the state becomes
+            non-finite.
+        """
+        report = NewtonReport()
+        u = np.array(u0, dtype=float)
+        atol = self.residual_tol * op.force_scale
+        t0 = time.perf_counter()
+        energy, residual = op.energy_residual(u)
+        report.time_assembly += time.perf_counter() - t0
+        norm = float(np.linalg.norm(residual))
+        report.residual_norms.append(norm)
+        if not np.isfinite(energy):
+            report.reason = "initial state has an inverted cell"
+            raise ConvergenceError(report.reason, report)
+        for iteration in range(1, self.max_iterations + 1):
+            if norm <= atol:
+                report.converged = True
+                report.reason = "residual"
+                return u, report
+            t0 = time.perf_counter()
+            matrix = op.linearize(u)[2]
+            report.time_assembly += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            try:
+                self.linear_solver.factorize(matrix)
+                step = -self.linear_solver.solve(residual)
+            except RuntimeError as err:  # singular factorisation
+                report.reason = f"linear solve failed: {err}"
+                msg = f"Newton iteration {iteration}: {report.reason}"
+                raise ConvergenceError(msg, report) from err
+            report.time_linear_solve += time.perf_counter() - t0
+            if not np.all(np.isfinite(step)):
+                report.reason = "non-finite Newton step"
+                raise ConvergenceError(f"Newton iteration {iteration}: {report.reason}", report)
+            # descent direction (positive definite tangent): Armijo on the energy, the
+            # natural merit function of a minimisation; otherwise (past a bifurcation, at a
+            # saddle) Armijo on the residual norm
+            slope = float(residual @ step)
+            alpha = 1.0
+            for _ in range(self.max_halvings + 1):
+                trial = u + alpha * step
+                t0 = time.perf_counter()
+                trial_energy, trial_residual = op.energy_residual(trial)
+                report.time_assembly += time.perf_counter() - t0
+                trial_norm = float(np.linalg.norm(trial_residual))
+                if np.isfinite(trial_energy) and (
+                    (slope < 0 and trial_energy <= energy + 1e-4 * alpha * slope)
+                    or trial_norm <= (1 - 1e-4 * alpha) * norm
+                ):
+                    break
+                alpha *= 0.5
+            else:
+                report.iterations = iteration
+                report.reason = (
+                    f"line search failed after {self.max_halvings} halvings "
+                    f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
+                )
+                raise ConvergenceError(f"Newton iteration {iteration}: {report.reason}", report)
+            u, energy, residual, norm = trial, trial_energy, trial_residual, trial_norm
+            report.iterations = iteration
+            report.step_lengths.append(alpha)
+            report.increment_norm = float(np.max(np.abs(alpha * step)))
+            report.residual_norms.append(norm)
+            if (
+                alpha == 1.0
+                and report.increment_norm <= self.increment_tol * op.min_cell_size
+                and norm <= 1e3 * atol
+            ):
+                report.converged = True
+                report.reason = "increment"
+                return u, report
+        if norm <= atol:
+            report.converged = True
+            report.reason = "residual"
+            return u, report
+        report.reason = (
+            f"no convergence in {self.max_iterations} iterations "
+            f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
+        )
+        raise ConvergenceError(report.reason, report)

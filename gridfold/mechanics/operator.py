@@ -1,0 +1,216 @@
+"""The discrete hyperelastic operator: energy, residual, tangent and stress on a grid."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..grids import MaterialGrid
+from . import kernels
+from .boundary import Dirichlet, DofMap
+from .geometry import CellGeometry
+from .material import Material
+from .sparsity import CsrPattern
+
+
+def cell_colours(connectivity: np.ndarray, n_nodes: int) -> list[np.ndarray]:
+    """Greedy colouring of cells so that no two cells of a colour share a node.
+
+    Cells of one colour can be assembled in parallel without write conflicts.
+    """
+    colour = np.full(connectivity.shape[0], -1, dtype=np.int64)
+    node_colours: list[set[int]] = [set() for _ in range(n_nodes)]
+    for cell, nodes in enumerate(connectivity):
+        used = set().union(*(node_colours[n] for n in nodes))
+        c = 0
+        while c in used:
+            c += 1
+        colour[cell] = c
+        for n in nodes:
+            node_colours[n].add(c)
+    return [np.flatnonzero(colour == c) for c in range(colour.max() + 1)]
+
+
+class HyperelasticOperator:
+    """Energy E(x) = sum_cells det(G) W(F G^-1) V (eqs 1-3) and its exact derivatives.
+
+    The unknowns are the current positions of the free node components (see
+    :class:`~gridfold.mechanics.boundary.DofMap`); prescribed components sit at
+    ``X + prescribed displacement``. External dead loads add ``-f . (x - X)`` to the energy.
+
+    Parameters
+    ----------
+    grid : MaterialGrid
+        The grid in reference coordinates.
+    material : Material
+        Moduli of cortex and core.
+    conditions : iterable of Dirichlet
+        Prescribed displacements.
+    external_force : numpy.ndarray, optional
+        Nodal dead loads, (n_nodes, 2).
+    parallel : bool
+        Assemble cell colours in parallel threads.
+    """
+
+    def __init__(
+        self,
+        grid: MaterialGrid,
+        material: Material,
+        conditions: list[Dirichlet],
+        external_force: np.ndarray | None = None,
+        parallel: bool = False,
+    ):
+        self.grid = grid
+        self.material = material
+        self.conditions = list(conditions)
+        self.geometry = CellGeometry.from_grid(grid)
+        self.dofs = DofMap.from_conditions(grid, self.conditions)
+        self.pattern = CsrPattern.build(grid.connectivity, self.dofs.free_index)
+        self.shear_modulus, self.bulk_modulus = material.cell_moduli(grid)
+        self.growth_r = np.ones(grid.n_cells)
+        self.growth_t = np.ones(grid.n_cells)
+        self.external_force = (
+            None
+            if external_force is None
+            else np.asarray(external_force, dtype=float).reshape(-1, 2)
+        )
+        self.parallel = parallel
+        self._cells = [np.arange(grid.n_cells)]
+        self._colours = cell_colours(grid.connectivity, grid.n_nodes) if parallel else None
+        self._data = np.zeros(self.pattern.nnz)
+        self._indices32 = self.pattern.indices.astype(np.int32)
+        self._indptr32 = self.pattern.indptr.astype(np.int32)
+        self._x_full = self.reference_positions()
+        self.counters = {"energy": 0, "residual": 0, "tangent": 0}
+
+    # state ---------------------------------------------------------------------------------
+    @property
+    def n_free(self) -> int:
+        return self.dofs.n_free
+
+    def set_growth(self, growth_r, growth_t) -> None:
+        """Set the growth stretches G_r, G_t of every cell (eq 4)."""
+        growth_r = np.broadcast_to(np.asarray(growth_r, dtype=float), (self.grid.n_cells,))
+        growth_t = np.broadcast_to(np.asarray(growth_t, dtype=float), (self.grid.n_cells,))
+        if not (np.all(growth_r > 0) and np.all(growth_t > 0)):
+            raise ValueError("growth stretches G_r, G_t must be positive")
+        self.growth_r = np.ascontiguousarray(growth_r)
+        self.growth_t = np.ascontiguousarray(growth_t)
+
+    def reference_positions(self) -> np.ndarray:
+        """X + prescribed displacement for every node, (n_nodes, 2)."""
+        return self.grid.node_positions + self.dofs.prescribed_displacement
+
+    def free_vector(self, positions: np.ndarray) -> np.ndarray:
+        """The unknown vector from full node positions (n_nodes, 2)."""
+        return positions.reshape(-1)[self.dofs.free_mask].copy()
+
+    def positions(self, u: np.ndarray) -> np.ndarray:
+        """Full node positions (n_nodes, 2) from the unknown vector."""
+        x = self._x_full.reshape(-1)
+        x[self.dofs.free_mask] = u
+        return self._x_full
+
+    @property
+    def min_cell_size(self) -> float:
+        """Shortest reference cell edge."""
+        xe = self.grid.node_positions[self.grid.connectivity]
+        return float(np.linalg.norm(xe - np.roll(xe, 1, axis=1), axis=-1).min())
+
+    @property
+    def force_scale(self) -> float:
+        """Residual norm made by a stress of the largest shear modulus on every cell:
+        mu_max * sqrt(sum of cell volumes). Convergence tolerances are relative to it."""
+        return float(self.shear_modulus.max() * np.sqrt(self.geometry.volume.sum()))
+
+    # evaluation ----------------------------------------------------------------------------
+    def _run(self, u, want_grad, want_hess):
+        x = self.positions(u)
+        residual = np.zeros(self.n_free) if want_grad else np.zeros(0)
+        if want_hess:
+            self._data[:] = 0.0
+        geo = self.geometry
+        args = (
+            x,
+            self.grid.connectivity,
+            geo.shape_gradients,
+            geo.shape_values,
+            geo.weights,
+            geo.inverse_radius,
+            self.growth_r,
+            self.growth_t,
+            self.grid.radial_direction,
+            self.grid.tangential_direction,
+            self.shear_modulus,
+            self.bulk_modulus,
+            self.grid.axisymmetric,
+            self.dofs.free_index,
+            self.pattern.cell_positions,
+            want_grad,
+            want_hess,
+            residual,
+            self._data,
+        )
+        if self.parallel:
+            energy = sum(kernels.assemble_parallel(c, *args) for c in self._colours)
+        else:
+            energy = kernels.assemble_serial(self._cells[0], *args)
+        if self.external_force is not None:
+            displacement = x - self.grid.node_positions
+            energy -= float(np.sum(self.external_force * displacement))
+            if want_grad:
+                residual -= self.external_force.reshape(-1)[self.dofs.free_mask]
+        return energy, residual
+
+    def energy(self, u: np.ndarray) -> float:
+        """Total potential energy (inf if a cell is inverted)."""
+        self.counters["energy"] += 1
+        return self._run(u, False, False)[0]
+
+    def residual(self, u: np.ndarray) -> np.ndarray:
+        """dE/du."""
+        self.counters["residual"] += 1
+        return self._run(u, True, False)[1]
+
+    def energy_residual(self, u: np.ndarray) -> tuple[float, np.ndarray]:
+        self.counters["residual"] += 1
+        return self._run(u, True, False)
+
+    def linearize(self, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_matrix]:
+        """Energy, residual and tangent d2E/du2 (symmetric CSR on the fixed pattern)."""
+        self.counters["tangent"] += 1
+        energy, residual = self._run(u, True, True)
+        return energy, residual, self.tangent_matrix()
+
+    def tangent(self, u: np.ndarray) -> sp.csr_matrix:
+        return self.linearize(u)[2]
+
+    def tangent_matrix(self) -> sp.csr_matrix:
+        """The last assembled tangent as a CSR matrix sharing the pattern's arrays."""
+        n = self.n_free
+        return sp.csr_matrix(
+            (self._data, self._indices32, self._indptr32), shape=(n, n), copy=False
+        )
+
+    # post-processing -----------------------------------------------------------------------
+    def stress(self, positions: np.ndarray) -> dict[str, np.ndarray]:
+        """Cauchy stress per cell centre (eq 2), see :func:`kernels.cell_stress`."""
+        out = np.empty((self.grid.n_cells, 7))
+        geo = self.geometry
+        kernels.cell_stress(
+            np.ascontiguousarray(positions),
+            self.grid.connectivity,
+            np.ascontiguousarray(geo.shape_gradients[:, kernels.CENTRE]),
+            geo.shape_values[kernels.CENTRE],
+            np.ascontiguousarray(geo.inverse_radius[:, 4]),
+            self.growth_r,
+            self.growth_t,
+            self.grid.radial_direction,
+            self.grid.tangential_direction,
+            self.shear_modulus,
+            self.bulk_modulus,
+            self.grid.axisymmetric,
+            out,
+        )
+        names = ("xx", "yy", "xy", "zz", "rr", "tt", "rt")
+        return {name: out[:, k] for k, name in enumerate(names)}

@@ -1,0 +1,44 @@
+"""Small builders shared by the tests."""
+
+import numpy as np
+
+from gridfold.grids import MaterialGrid, RectangleMapping, TensorMapping
+from gridfold.mechanics import HyperelasticOperator, Material
+
+
+class _QuarterAnnulus(TensorMapping):
+    """A curved, axisymmetric-capable test domain: (t, r) -> (r cos t, r sin t) + offset."""
+
+    def position(self, t, r):
+        return np.stack([2.0 + r * np.cos(t), r * np.sin(t)], axis=-1)
+
+    def frame(self, t, r):
+        e_r = np.stack([np.cos(t), np.sin(t)], axis=-1)
+        e_t = np.stack([-np.sin(t), np.cos(t)], axis=-1)
+        return e_r, e_t
+
+
+def small_grid(kind: str, n_t: int = 4, n_r: int = 4) -> MaterialGrid:
+    """A few cells of a plane-strain rectangle, a curved plane-strain or an axisymmetric grid."""
+    if kind == "rectangle":
+        mapping = RectangleMapping(
+            np.linspace(0, 0.4, n_t + 1), np.array([0, 0.1, 0.18, 0.24, 0.3])[: n_r + 1], 2
+        )
+    else:
+        mapping = _QuarterAnnulus(
+            np.linspace(0.0, 0.9, n_t + 1),
+            np.linspace(0.5, 1.0, n_r + 1),
+            2,
+            axisymmetric=(kind == "axisymmetric"),
+        )
+    return MaterialGrid.from_mapping(mapping)
+
+
+def random_state(kind: str, rng, bulk_ratio=50.0, beta=2.5, amplitude=0.01):
+    """Operator with random growth and a random (non-inverted) deformed state."""
+    grid = small_grid(kind)
+    op = HyperelasticOperator(grid, Material(beta=beta, bulk_ratio=bulk_ratio), [])
+    op.set_growth(1 + 0.3 * rng.random(grid.n_cells), 1 + 0.5 * rng.random(grid.n_cells))
+    x = grid.node_positions * (1.1 + 0.1 * rng.random(2))
+    x = x + amplitude * rng.standard_normal(x.shape)
+    return op, op.free_vector(x)

@@ -1,0 +1,38 @@
+import numpy as np
+import pytest
+from helpers import random_state
+
+from gridfold.mechanics import kernels
+from gridfold.mechanics.reference import reference_energy
+
+
+@pytest.mark.parametrize("axisymmetric", [False, True])
+def test_potential_derivatives_match_finite_differences(axisymmetric, rng):
+    p, a, e = (2 / 3, 0.0, 0.0) if axisymmetric else (1.0, 1 / 3, 1.0)
+    for _ in range(5):
+        z = np.array([2.0 + rng.random(), 0.8 + 0.4 * rng.random(), 0.8 + 0.4 * rng.random()])
+        args = (1.3, 40.0, 1.0 + rng.random(), p, a, e)
+        _, d, h = kernels.potential_derivatives(*z, *args)
+        eps = 1e-6
+        for k in range(3):
+            dz = np.zeros(3)
+            dz[k] = eps
+            phi_p, d_p, _ = kernels.potential_derivatives(*(z + dz), *args)
+            phi_m, d_m, _ = kernels.potential_derivatives(*(z - dz), *args)
+            # central differences: truncation ~eps^2, round-off ~1e-16/eps; 1e-6 is safe
+            assert (phi_p - phi_m) / (2 * eps) == pytest.approx(d[k], rel=1e-6, abs=1e-9)
+            np.testing.assert_allclose((d_p - d_m) / (2 * eps), h[:, k], rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["rectangle", "curved", "axisymmetric"])
+def test_kernel_energy_equals_numpy_reference(kind, rng):
+    op, u = random_state(kind, rng)
+    assert op.energy(u) == pytest.approx(reference_energy(op, op.positions(u)), rel=1e-12)
+
+
+def test_inverted_cell_has_infinite_energy(rng):
+    op, u = random_state("rectangle", rng, amplitude=0.0)
+    x = op.positions(u).copy()
+    node = op.grid.connectivity[0, 2]
+    x[node] = x[op.grid.connectivity[0, 0]] - 0.05  # fold one corner through the cell
+    assert op.energy(op.free_vector(x)) == np.inf

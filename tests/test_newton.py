@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from gridfold.grids import CORTEX, rectangle_grid
+from gridfold.mechanics import (
+    ConvergenceError,
+    HyperelasticOperator,
+    LinearSolver,
+    Material,
+    NewtonSolver,
+    rectangle_conditions,
+)
+
+
+def _grown_rectangle(bulk_ratio=100.0, tau=0.2):
+    grid = rectangle_grid(length=0.5, core_depth=0.3, cortex_thickness=0.05, cells_per_thickness=2)
+    op = HyperelasticOperator(
+        grid, Material(beta=1.0, bulk_ratio=bulk_ratio), rectangle_conditions()
+    )
+    # a non-uniform cortex growth makes the equilibrium genuinely two-dimensional
+    x = grid.node_positions[grid.connectivity].mean(axis=1)[:, 0]
+    cortex = grid.cell_material == CORTEX
+    op.set_growth(1.0, np.where(cortex, 1 + tau * (1 + 0.5 * np.cos(4 * np.pi * x)), 1.0))
+    return op
+
+
+@pytest.mark.parametrize("bulk_ratio", [10.0, 1e3])
+def test_newton_converges_quadratically(bulk_ratio):
+    """Near the solution (from the equilibrium at tau = 0.03, solved for tau = 0.04)."""
+    op = _grown_rectangle(bulk_ratio, tau=0.03)
+    solver = NewtonSolver(residual_tol=1e-13)
+    u, _ = solver.solve(op, op.free_vector(op.grid.node_positions))
+    op_next = _grown_rectangle(bulk_ratio, tau=0.04)
+    _, report = solver.solve(op_next, u)
+    history = np.array(report.residual_norms) / op_next.force_scale
+    print("relative residual history:", " ".join(f"{r:.2e}" for r in history))
+    assert report.converged
+    # orders from consecutive triples of residuals above the round-off floor
+    usable = history[history > 1e-15]
+    orders = np.log(usable[2:] / usable[1:-1]) / np.log(usable[1:-1] / usable[:-2])
+    assert orders.max() > 1.8
+
+
+def test_failed_solve_reports_how_far_it_got():
+    op = _grown_rectangle(1e3, tau=0.4)
+    u0 = op.free_vector(op.grid.node_positions)
+    with pytest.raises(ConvergenceError, match="no convergence in 1 iterations") as info:
+        NewtonSolver(max_iterations=1).solve(op, u0)
+    report = info.value.report
+    assert not report.converged
+    assert report.iterations == 1
+    assert len(report.residual_norms) == 2
+    assert report.residual_norms[1] > NewtonSolver().residual_tol * op.force_scale
+    np.testing.assert_array_equal(u0, op.free_vector(op.grid.node_positions))  # untouched
+
+
+def test_inverted_start_is_reported():
+    op = _grown_rectangle()
+    x = op.grid.node_positions.copy()
+    x[:, 1] *= -1  # mirror: every cell inverted
+    with pytest.raises(ConvergenceError, match="inverted"):
+        NewtonSolver().solve(op, op.free_vector(x))
+
+
+def test_linear_solver_registry():
+    assert "superlu" in LinearSolver.registered()
+    with pytest.raises(ValueError, match=r"unknown linear solver 'umfpack'.*superlu"):
+        LinearSolver.from_name("umfpack")
+
+
+@pytest.mark.parametrize("name", ["superlu", "pardiso"])
+def test_linear_solvers_solve_the_tangent(name, rng):
+    if not LinearSolver._registry[name].available():
+        pytest.skip(f"{name} not installed")
+    op = _grown_rectangle()
+    u = op.free_vector(op.grid.node_positions)
+    matrix = op.tangent(u)
+    solver = LinearSolver.from_name(name)
+    solver.factorize(matrix)
+    rhs = rng.standard_normal(op.n_free)
+    x = solver.solve(rhs)
+    assert np.linalg.norm(matrix @ x - rhs) <= 1e-8 * np.linalg.norm(rhs)
