@@ -22,6 +22,8 @@ whose derivatives in (s, J, J0) are closed forms; the chain rule through the lin
 ``f_q = B_q x_e`` (f = F11, F12, F21, F22, F33) gives the cell's gradient and Hessian.
 """
 
+import types
+
 import numpy as np
 from numba import prange
 
@@ -304,8 +306,18 @@ def _assemble(
     return energy
 
 
-assemble_serial = jit(_assemble)
-assemble_parallel = jit(_assemble, parallel=True)
+def _renamed(func, name):
+    """A copy of ``func`` under another name: Numba's disk cache is keyed by the qualified
+    name, so the serial and parallel compilations of one function must not share it."""
+    copy = types.FunctionType(
+        func.__code__, func.__globals__, name, func.__defaults__, func.__closure__
+    )
+    copy.__qualname__ = name
+    return copy
+
+
+assemble_serial = jit(_renamed(_assemble, "assemble_serial"))
+assemble_parallel = jit(_renamed(_assemble, "assemble_parallel"), parallel=True)
 
 
 @jit
