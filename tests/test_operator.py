@@ -96,3 +96,20 @@ def test_stress_directions_follow_the_deformation():
     np.testing.assert_allclose(plain["rr"], plain["yy"], atol=1e-14)
     np.testing.assert_allclose(plain["tt"], plain["xx"], atol=1e-14)
     assert not np.allclose(turned["xx"], plain["xx"])
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_parallel_assembly_equals_serial(kind, rng):
+    """Cell colouring makes the threaded scatter race-free: same numbers as serial."""
+    op, u = random_state(kind, rng)
+    threaded = HyperelasticOperator(op.grid, op.material, [], parallel=True)
+    threaded.set_growth(op.growth_r, op.growth_t)
+    energy, residual, tangent = op.linearize(u)
+    energy_p, residual_p, tangent_p = threaded.linearize(u)
+    assert energy_p == pytest.approx(energy, rel=1e-13)
+    np.testing.assert_allclose(residual_p, residual, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(tangent_p.toarray(), tangent.toarray(), rtol=1e-12, atol=1e-12)
+    colours = threaded._colours
+    for cells in colours:  # no node shared within a colour
+        nodes = op.grid.connectivity[cells].ravel()
+        assert len(np.unique(nodes)) == len(nodes)
