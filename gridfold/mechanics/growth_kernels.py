@@ -1,0 +1,391 @@
+"""Numba kernels of the growth derivatives needed by implicit stress-driven core growth (eq 10).
+
+Backward Euler on ``g = log G`` per core cell,
+
+    g_{n+1} = g_n + (dtau / Gamma_G) (sigma_bar(x, G_{n+1}) - sigma_bar_0),
+    sigma_bar = (sigma_rr, sigma_tt) / (4 mu_f)                      (eqs 8-10),
+
+is solved locally per cell for given positions ``x`` (2x2 Newton), and the global tangent is
+condensed, ``dR/dx = K + (dR/dG)(dG/dx)``. That needs per cell
+
+* :func:`cell_gradient_growth_derivative`: ``d2E_cell / dx dG``, the mixed second derivative of
+  the discrete energy of :func:`gridfold.mechanics.kernels.cell_energy` (eqs 1-5), i.e.
+  ``dR/dG`` cell by cell;
+* :func:`cell_centre_stress_derivatives`: ``sigma_rr``, ``sigma_tt`` at the cell centre, exactly
+  as :func:`gridfold.mechanics.kernels.cell_stress` defines them (eq 2), with their derivatives
+  with respect to the 8 node coordinates and to ``(G_r, G_t)``; they give the Jacobian of the
+  local update and ``dG/dx`` by the implicit function theorem.
+
+Both are exact (analytic) derivatives, checked against central finite differences of the
+kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``.
+"""
+
+import numpy as np
+
+from .._jit import jit
+from .kernels import CENTRE, _invariant_derivatives, _point_operator, potential_derivatives
+
+
+@jit
+def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
+    """The growth-dependent data of the energy and their derivatives in (G_r, G_t).
+
+    Returns
+    -------
+    tuple
+        ``(m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e)``: ``m = G^-T G^-1`` (2, 2) in the x-y
+        basis and ``dm`` (2, 2, 2) its derivatives (last index: G_r, G_t); ``g33_inv2 = G_33^-2``
+        (1 in plane strain) and its derivatives (2,); ``g = det G`` and ``dg`` (2,); the
+        exponents ``p, a, e`` of :func:`~gridfold.mechanics.kernels.potential_derivatives`.
+    """
+    inv_gr = 1.0 / growth_r
+    inv_gt = 1.0 / growth_t
+    m = np.empty((2, 2))
+    dm = np.empty((2, 2, 2))
+    for k in range(2):
+        for n in range(2):
+            rr = e_r[k] * e_r[n]
+            tt = e_t[k] * e_t[n]
+            m[k, n] = inv_gr**2 * rr + inv_gt**2 * tt
+            dm[k, n, 0] = -2.0 * inv_gr**3 * rr
+            dm[k, n, 1] = -2.0 * inv_gt**3 * tt
+    dg33_inv2 = np.zeros(2)
+    dg = np.empty(2)
+    if axisymmetric:
+        g = growth_r * growth_t * growth_t
+        dg[0] = growth_t * growth_t
+        dg[1] = 2.0 * growth_r * growth_t
+        g33_inv2 = inv_gt * inv_gt
+        dg33_inv2[1] = -2.0 * inv_gt**3
+        p, a, e = 2.0 / 3.0, 0.0, 0.0
+    else:
+        g = growth_r * growth_t
+        dg[0] = growth_t
+        dg[1] = growth_r
+        g33_inv2 = 1.0
+        p, a, e = 1.0, 1.0 / 3.0, 1.0
+    return m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e
+
+
+@jit
+def potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
+    """Derivatives of ``d = (phi_s, phi_J, phi_J0)`` with respect to ``g = det G`` at fixed
+    ``(s, J, J0)``, for the potential of :func:`~gridfold.mechanics.kernels.potential_derivatives`
+    (eq 3 in the variables of :mod:`gridfold.mechanics.kernels`).
+
+    With ``c = (mu/2) g^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ g^(5/3)``)::
+
+        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / g
+        phi_J  = -p t1 / J                                     -> (5/3) phi_J / g
+        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/g - 1)
+                                    -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / g - kappa J0/g^2
+
+    Returns
+    -------
+    numpy.ndarray
+        ``d phi_{s, J, J0} / d g``, (3,).
+    """
+    c = 0.5 * mu * g ** (5.0 / 3.0)
+    t1 = c * s * jac0**a * jac ** (-p)
+    out = np.empty(3)
+    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / g
+    out[1] = -(5.0 / 3.0) * p * t1 / (jac * g)
+    out[2] = (5.0 / 3.0) * (
+        a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
+    ) / g - kappa * jac0 / (g * g)
+    return out
+
+
+@jit
+def cell_gradient_growth_derivative(
+    xe,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    out,
+):
+    """Mixed second derivative ``d2E_cell / dx dG`` of the discrete cell energy (eqs 1-5).
+
+    Parameters
+    ----------
+    xe, dndx, n_pts, weights, inv_radius, growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
+        As for :func:`~gridfold.mechanics.kernels.cell_energy` (one cell: ``xe`` (4, 2),
+        ``dndx`` (5, 4, 2), ``n_pts`` (5, 4), ``weights`` (4,), ``inv_radius`` (5,)).
+    out : numpy.ndarray
+        (8, 2), receives ``d grad_r / d G_c`` with ``grad`` the (8,) energy gradient of
+        ``cell_energy`` (node-major ``x0, y0, x1, ...``) and ``c = 0`` for G_r, ``1`` for G_t.
+
+    Returns
+    -------
+    float
+        The cell energy; ``inf`` for an inverted cell, when ``out`` is filled with NaN.
+
+    Notes
+    -----
+    The cell gradient is (module docstring of :mod:`~gridfold.mechanics.kernels`)
+
+        grad = sum_q w_q (phi_s ds_x + phi_J dJ_x + phi_J0 dJ0_x),   ds_x = B_q^T ds/df,
+
+    with ``phi(s, J, J0; g)``, ``s = f^T M f (+ f_33^2 G_33^-2)``, ``M = G^-T G^-1`` (eq 4),
+    ``g = det G``. ``J``, ``J0``, ``B_q`` and ``w_q`` do not depend on G, so
+
+        d grad / dG_c = sum_q w_q [ (dphi_s/dG_c) ds_x + phi_s d(ds_x)/dG_c
+                                    + (dphi_J/dG_c) dJ_x + (dphi_J0/dG_c) dJ0_x ],
+
+        dphi_k/dG_c = (dphi_k/dg) dg/dG_c + phi_{k s} ds/dG_c      (phi_ss = 0).
+
+    ``s`` and ``ds/df`` are linear in ``(M, G_33^-2)``, so ``ds/dG_c`` and ``d(ds/df)/dG_c`` are
+    the same expressions evaluated with ``(dM/dG_c, dG_33^-2/dG_c)``:
+    ``dM/dG_r = -2 G_r^-3 e_r e_r^T``, ``dM/dG_t = -2 G_t^-3 e_t e_t^T``; axisymmetric
+    ``G_33 = G_t`` so ``dG_33^-2/dG_t = -2 G_t^-3`` (zero in plane strain, where ``G_33 = 1``).
+    ``g = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
+    ``dphi/dg`` is :func:`potential_growth_derivatives`.
+    """
+    m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e = _growth_measures(
+        growth_r, growth_t, e_r, e_t, axisymmetric
+    )
+    b = np.empty((5, 8))
+    ds = np.empty(5)
+    hs = np.empty((5, 5))
+    dj = np.empty(5)
+    hj = np.empty((5, 5))
+    ds_c = np.empty(5)  # d(ds/df)/dG_c
+    hs_c = np.empty((5, 5))
+    dj_c = np.empty(5)
+    hj_c = np.empty((5, 5))
+    ds_x = np.empty(8)
+    ds_cx = np.empty(8)
+    dj_x = np.empty(8)
+    dj0_x = np.empty(8)
+    m_c = np.empty((2, 2))
+    f0 = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
+    _, jac0 = _invariant_derivatives(f0, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
+    out[:, :] = 0.0
+    if not jac0 > 0.0:
+        out[:, :] = np.nan
+        return np.inf
+    for r in range(8):
+        acc = 0.0
+        for i in range(5):
+            acc += b[i, r] * dj[i]
+        dj0_x[r] = acc
+
+    energy = 0.0
+    for q in range(4):
+        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
+        if not jac > 0.0:
+            out[:, :] = np.nan
+            return np.inf
+        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        d_g = potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        w = weights[q]
+        energy += w * phi
+        for r in range(8):
+            acc_s = 0.0
+            acc_j = 0.0
+            for i in range(5):
+                acc_s += b[i, r] * ds[i]
+                acc_j += b[i, r] * dj[i]
+            ds_x[r] = acc_s
+            dj_x[r] = acc_j
+        for c in range(2):
+            for k in range(2):
+                for n in range(2):
+                    m_c[k, n] = dm[k, n, c]
+            s_c, _ = _invariant_derivatives(
+                f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
+            )
+            for r in range(8):
+                acc = 0.0
+                for i in range(5):
+                    acc += b[i, r] * ds_c[i]
+                ds_cx[r] = acc
+            dphi_s = d_g[0] * dg[c]  # h[0, 0] = 0: phi is linear in s
+            dphi_j = d_g[1] * dg[c] + h[1, 0] * s_c
+            dphi_j0 = d_g[2] * dg[c] + h[2, 0] * s_c
+            for r in range(8):
+                out[r, c] += w * (
+                    dphi_s * ds_x[r] + d[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
+                )
+    return energy
+
+
+@jit
+def cell_centre_stress_derivatives(
+    xe,
+    dndx_centre,
+    n_centre,
+    inv_radius_centre,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    d_dx,
+    d_dg,
+):
+    """``sigma_rr``, ``sigma_tt`` at the cell centre (eq 2) and their exact derivatives.
+
+    The definition is that of :func:`~gridfold.mechanics.kernels.cell_stress`: with
+    ``F* = F G^-1`` (eq 1; ``F*_33 = F_33/G_t`` axisymmetric, 1 in plane strain),
+    ``J* = det F*``, ``b = F* F*^T``,
+
+        sigma = mu J*^(-5/3) (b - tr(b)/3 I) + kappa (J* - 1) I,
+        sigma_rr = n_r.sigma.n_r,  n_r = F e_r / |F e_r|   (likewise tt).
+
+    Parameters
+    ----------
+    xe : numpy.ndarray
+        Node positions of the cell, (4, 2).
+    dndx_centre, n_centre, inv_radius_centre : numpy.ndarray or float
+        Shape gradients (4, 2), shape values (4,) and 1/P at the centre (point index
+        :data:`~gridfold.mechanics.kernels.CENTRE` of :class:`CellGeometry`).
+    growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
+        Growth stretches, material directions (2,), moduli of the cell and the grid kind.
+    d_dx : numpy.ndarray
+        (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)``.
+    d_dg : numpy.ndarray
+        (2, 2), receives ``d(sigma_rr, sigma_tt) / d(G_r, G_t)``.
+
+    Returns
+    -------
+    tuple of float
+        ``(sigma_rr, sigma_tt)``; NaN (with NaN derivatives) for an inverted centre.
+
+    Notes
+    -----
+    Forward-mode differentiation by hand along 10 seed directions (8 node coordinates, then
+    G_r, G_t). For a direction ``v``: ``df = B v_x`` (the centre operator, linear in x), and
+    ``dG^-1 = -(v_r/G_r^2) e_r e_r^T - (v_t/G_t^2) e_t e_t^T``; then
+
+        dF* = dF G^-1 + F dG^-1,  dF*_33 = dF_33/G_t - F_33 v_t/G_t^2 (axisymmetric),
+        dJ* = d(det2) F*_33 + det2 dF*_33,  db = dF* F*^T + F* dF*^T,
+        dsigma = d(iso) b + iso db + (kappa dJ* - (d(iso) tr b + iso tr db)/3) I,
+                 iso = mu J*^(-5/3),  d(iso) = -(5/3) iso dJ*/J*,
+        dsigma_rr = (2 dm.sigma.m + m.dsigma.m)/|m|^2 - 2 sigma_rr (m.dm)/|m|^2,  m = F e_r,
+
+    where ``dm = dF e_r`` is zero along the growth directions.
+    """
+    b = np.empty((5, 8))
+    f = _point_operator(b, xe, dndx_centre, n_centre, inv_radius_centre, axisymmetric)
+    inv_gr = 1.0 / growth_r
+    inv_gt = 1.0 / growth_t
+    ginv = np.empty((2, 2))
+    rr = np.empty((2, 2))
+    tt = np.empty((2, 2))
+    for k in range(2):
+        for n in range(2):
+            rr[k, n] = e_r[k] * e_r[n]
+            tt[k, n] = e_t[k] * e_t[n]
+            ginv[k, n] = rr[k, n] * inv_gr + tt[k, n] * inv_gt
+    fe = np.zeros((3, 3))
+    for i in range(2):
+        for k in range(2):
+            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+    det2 = fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]
+    jac = det2 * fe[2, 2]
+    if not jac > 0.0:
+        d_dx[:, :] = np.nan
+        d_dg[:, :] = np.nan
+        return np.nan, np.nan
+    bl = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                bl[i, j] += fe[i, k] * fe[j, k]
+    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+    iso = mu * jac ** (-5.0 / 3.0)
+    vol = kappa * (jac - 1.0)
+    sig = np.empty((2, 2))
+    for i in range(2):
+        for j in range(2):
+            sig[i, j] = iso * bl[i, j]
+        sig[i, i] += vol - iso * i1 / 3.0
+    # unnormalised directions m = F e (columns: r, t)
+    mv = np.empty((2, 2))
+    for i in range(2):
+        mv[i, 0] = f[2 * i] * e_r[0] + f[2 * i + 1] * e_r[1]
+        mv[i, 1] = f[2 * i] * e_t[0] + f[2 * i + 1] * e_t[1]
+    sigma = np.empty(2)
+    msq = np.empty(2)
+    for c in range(2):
+        msq[c] = mv[0, c] ** 2 + mv[1, c] ** 2
+        acc = 0.0
+        for i in range(2):
+            for j in range(2):
+                acc += mv[i, c] * sig[i, j] * mv[j, c]
+        sigma[c] = acc / msq[c]
+
+    df = np.empty(5)
+    dginv = np.empty((2, 2))
+    dfe = np.zeros((3, 3))
+    dbl = np.empty((3, 3))
+    dsig = np.empty((2, 2))
+    dmv = np.empty((2, 2))
+    for v in range(10):
+        # seed: node coordinate v (< 8), G_r (8) or G_t (9)
+        vr = 1.0 if v == 8 else 0.0
+        vt = 1.0 if v == 9 else 0.0
+        for i in range(5):
+            df[i] = b[i, v] if v < 8 else 0.0
+        for k in range(2):
+            for n in range(2):
+                dginv[k, n] = -vr * inv_gr * inv_gr * rr[k, n] - vt * inv_gt * inv_gt * tt[k, n]
+        for i in range(2):
+            for k in range(2):
+                dfe[i, k] = (
+                    df[2 * i] * ginv[0, k]
+                    + df[2 * i + 1] * ginv[1, k]
+                    + f[2 * i] * dginv[0, k]
+                    + f[2 * i + 1] * dginv[1, k]
+                )
+        if axisymmetric:
+            dfe[2, 2] = df[4] * inv_gt - vt * f[4] * inv_gt * inv_gt
+        ddet2 = (
+            dfe[0, 0] * fe[1, 1]
+            + fe[0, 0] * dfe[1, 1]
+            - dfe[0, 1] * fe[1, 0]
+            - fe[0, 1] * dfe[1, 0]
+        )
+        djac = ddet2 * fe[2, 2] + det2 * dfe[2, 2]
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += dfe[i, k] * fe[j, k] + fe[i, k] * dfe[j, k]
+                dbl[i, j] = acc
+        di1 = dbl[0, 0] + dbl[1, 1] + dbl[2, 2]
+        diso = -(5.0 / 3.0) * iso * djac / jac
+        for i in range(2):
+            for j in range(2):
+                dsig[i, j] = diso * bl[i, j] + iso * dbl[i, j]
+            dsig[i, i] += kappa * djac - (diso * i1 + iso * di1) / 3.0
+        for i in range(2):
+            dmv[i, 0] = df[2 * i] * e_r[0] + df[2 * i + 1] * e_r[1]
+            dmv[i, 1] = df[2 * i] * e_t[0] + df[2 * i + 1] * e_t[1]
+        for c in range(2):
+            acc = 0.0
+            mdm = 0.0
+            for i in range(2):
+                mdm += mv[i, c] * dmv[i, c]
+                for j in range(2):
+                    acc += 2.0 * dmv[i, c] * sig[i, j] * mv[j, c]
+                    acc += mv[i, c] * dsig[i, j] * mv[j, c]
+            deriv = (acc - 2.0 * sigma[c] * mdm) / msq[c]
+            if v < 8:
+                d_dx[c, v] = deriv
+            else:
+                d_dg[c, v - 8] = deriv
+    return sigma[0], sigma[1]

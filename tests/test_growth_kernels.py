@@ -1,0 +1,190 @@
+"""Growth derivatives for implicit core growth (eq 10) against finite differences of the kernels
+of the energy (eqs 1-5) and of the stress (eq 2)."""
+
+import numpy as np
+import pytest
+from helpers import random_state
+
+from gridfold.mechanics import growth_kernels, kernels
+
+KINDS = ["rectangle", "curved", "axisymmetric"]
+
+# Central differences have truncation error ~ h^2 f'''/6 and round-off ~ 1e-16 |f| / h
+# (relative). The growth stretches and the deformation gradient entries are O(1) (cells of size
+# ~0.1 scale a node step by ~10 in F), so a relative step h = 1e-5 in G and an absolute step
+# 1e-6 in the node coordinates (a 1e-5 change of F) sit near the optimum h ~ (1e-16)^(1/3):
+# measured errors are ~1e-10 here, growing as h^2 for larger and as 1/h for smaller steps
+# (1e-8 at 10x, 1e-9 at 0.01x), so the 1e-6 tolerance has a wide margin either way.
+STEP_GROWTH = 1e-5
+STEP_X = 1e-6
+RTOL = 1e-6
+
+
+def _cells(op, u):
+    """Per-cell arguments of the kernels, as the operator passes them."""
+    x = op.positions(u)
+    geo = op.geometry
+    grid = op.grid
+    for cell in range(grid.n_cells):
+        xe = np.ascontiguousarray(x[grid.connectivity[cell]])
+        yield (
+            cell,
+            xe,
+            {
+                "dndx": geo.shape_gradients[cell],
+                "n_pts": geo.shape_values,
+                "weights": geo.weights[cell],
+                "inv_radius": geo.inverse_radius[cell],
+                "growth": (op.growth_r[cell], op.growth_t[cell]),
+                "e": (grid.radial_direction[cell], grid.tangential_direction[cell]),
+                "moduli": (op.shear_modulus[cell], op.bulk_modulus[cell]),
+                "axisymmetric": grid.axisymmetric,
+            },
+        )
+
+
+def _gradient(xe, c, growth):
+    grad = np.empty(8)
+    hess = np.empty((8, 8))
+    energy = kernels.cell_energy(
+        xe,
+        c["dndx"],
+        c["n_pts"],
+        c["weights"],
+        c["inv_radius"],
+        *growth,
+        *c["e"],
+        *c["moduli"],
+        c["axisymmetric"],
+        True,
+        False,
+        grad,
+        hess,
+    )
+    return energy, grad
+
+
+def _stress(xe, c, growth):
+    """sigma_rr, sigma_tt of one cell from kernels.cell_stress."""
+    out = np.empty((1, 7))
+    kernels.cell_stress(
+        xe,
+        np.arange(4).reshape(1, 4),
+        c["dndx"][kernels.CENTRE][None],
+        c["n_pts"][kernels.CENTRE],
+        c["inv_radius"][kernels.CENTRE : kernels.CENTRE + 1],
+        np.array([growth[0]]),
+        np.array([growth[1]]),
+        c["e"][0][None],
+        c["e"][1][None],
+        np.array([c["moduli"][0]]),
+        np.array([c["moduli"][1]]),
+        c["axisymmetric"],
+        out,
+    )
+    return out[0, 4:6]
+
+
+def _stress_derivatives(xe, c):
+    d_dx = np.empty((2, 8))
+    d_dg = np.empty((2, 2))
+    sigma = growth_kernels.cell_centre_stress_derivatives(
+        xe,
+        c["dndx"][kernels.CENTRE],
+        c["n_pts"][kernels.CENTRE],
+        c["inv_radius"][kernels.CENTRE],
+        *c["growth"],
+        *c["e"],
+        *c["moduli"],
+        c["axisymmetric"],
+        d_dx,
+        d_dg,
+    )
+    return np.array(sigma), d_dx, d_dg
+
+
+def _relative_error(approx, exact):
+    return np.linalg.norm(approx - exact) / np.linalg.norm(exact)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
+    op, u = random_state(kind, rng)
+    for _, xe, c in _cells(op, u):
+        mixed = np.empty((8, 2))
+        energy = growth_kernels.cell_gradient_growth_derivative(
+            xe,
+            c["dndx"],
+            c["n_pts"],
+            c["weights"],
+            c["inv_radius"],
+            *c["growth"],
+            *c["e"],
+            *c["moduli"],
+            c["axisymmetric"],
+            mixed,
+        )
+        assert energy == pytest.approx(_gradient(xe, c, c["growth"])[0], rel=1e-13)
+        for k in range(2):
+            h = STEP_GROWTH * c["growth"][k]
+            plus, minus = list(c["growth"]), list(c["growth"])
+            plus[k] += h
+            minus[k] -= h
+            fd = (_gradient(xe, c, plus)[1] - _gradient(xe, c, minus)[1]) / (2 * h)
+            assert _relative_error(fd, mixed[:, k]) <= RTOL
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_stress_derivatives_match_finite_differences(kind, rng):
+    op, u = random_state(kind, rng)
+    for _, xe, c in _cells(op, u):
+        sigma, d_dx, d_dg = _stress_derivatives(xe, c)
+        np.testing.assert_allclose(sigma, _stress(xe, c, c["growth"]), rtol=1e-12)
+        fd_x = np.empty((2, 8))
+        for r in range(8):
+            step = np.zeros((4, 2))
+            step.reshape(-1)[r] = STEP_X
+            fd_x[:, r] = (
+                _stress(xe + step, c, c["growth"]) - _stress(xe - step, c, c["growth"])
+            ) / (2 * STEP_X)
+        for row in range(2):
+            assert _relative_error(fd_x[row], d_dx[row]) <= RTOL
+        for k in range(2):
+            h = STEP_GROWTH * c["growth"][k]
+            plus, minus = list(c["growth"]), list(c["growth"])
+            plus[k] += h
+            minus[k] -= h
+            fd_g = (_stress(xe, c, plus) - _stress(xe, c, minus)) / (2 * h)
+            assert _relative_error(fd_g, d_dg[:, k]) <= RTOL
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_centre_stress_equals_operator_stress(kind, rng):
+    op, u = random_state(kind, rng)
+    stress = op.stress(op.positions(u))
+    for cell, xe, c in _cells(op, u):
+        sigma, _, _ = _stress_derivatives(xe, c)
+        assert sigma[0] == pytest.approx(stress["rr"][cell], rel=1e-12, abs=1e-12)
+        assert sigma[1] == pytest.approx(stress["tt"][cell], rel=1e-12, abs=1e-12)
+
+
+def test_inverted_cell_gives_nan_derivatives(rng):
+    op, u = random_state("rectangle", rng, amplitude=0.0)
+    _, xe, c = next(_cells(op, u))
+    xe = xe.copy()
+    xe[2] = xe[0] - 0.05  # fold one corner through the cell
+    mixed = np.empty((8, 2))
+    energy = growth_kernels.cell_gradient_growth_derivative(
+        xe,
+        c["dndx"],
+        c["n_pts"],
+        c["weights"],
+        c["inv_radius"],
+        *c["growth"],
+        *c["e"],
+        *c["moduli"],
+        c["axisymmetric"],
+        mixed,
+    )
+    assert energy == np.inf
+    assert np.all(np.isnan(mixed))
