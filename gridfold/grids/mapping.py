@@ -110,12 +110,29 @@ class TensorMapping:
         """Unit vectors (e_r, e_t) at (t, r): e_r normal to the cortical surface, e_t along it."""
         raise NotImplementedError
 
+    def angle(self, t: np.ndarray) -> np.ndarray:
+        """The angle theta of eqs 15-16 at tangential coordinate t."""
+        return np.asarray(t, dtype=float)
+
+    def band_coordinate(self, t: np.ndarray) -> np.ndarray:
+        """The coordinate in which the band of eq 13 is measured (|.| < half width)."""
+        return self.angle(t)
+
 
 class RectangleMapping(TensorMapping):
     """The paper's rectangle: x in [-L/2, L/2], y in [0, H + h], cortex on top.
 
     e_r is vertical (+y), e_t horizontal (+x), as in the paper's rectangle (below eq 4).
+    The angle of eqs 15-16 is theta = 2 pi x / L, so a mode k has k waves across the domain
+    (symmetric about x = 0); the band of eq 13 is |x| < half width.
     """
+
+    def angle(self, t):
+        t0, t1 = self.tangential_nodes[0], self.tangential_nodes[-1]
+        return 2 * np.pi * (np.asarray(t, dtype=float) - 0.5 * (t0 + t1)) / (t1 - t0)
+
+    def band_coordinate(self, t):
+        return np.asarray(t, dtype=float)
 
     def position(self, t, r):
         return np.stack(np.broadcast_arrays(t, r), axis=-1).astype(float)

@@ -130,6 +130,19 @@ class MaterialGrid:
         """Radial node index of the cortex/core interface."""
         return self.shape[1] - self.mapping.cortex_cells
 
+    @cached_property
+    def cell_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Mapping coordinates (t, r) of every cell centre (x, y on the rectangle)."""
+        t_mid = 0.5 * (self.mapping.tangential_nodes[:-1] + self.mapping.tangential_nodes[1:])
+        r_mid = 0.5 * (self.mapping.radial_nodes[:-1] + self.mapping.radial_nodes[1:])
+        i, j = np.unravel_index(np.arange(self.n_cells), self.shape)
+        return t_mid[i], r_mid[j]
+
+    @property
+    def interface_coordinate(self) -> float:
+        """Radial mapping coordinate of the cortex/core interface (H on the rectangle)."""
+        return float(self.mapping.radial_nodes[self.interface_row])
+
     def cell_field(self, values, label: str | None = None) -> pde.ScalarField:
         """A py-pde ScalarField on the logical grid from per-cell values (cell order)."""
         data = np.broadcast_to(np.asarray(values, dtype=float), (self.n_cells,))

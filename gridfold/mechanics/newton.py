@@ -78,6 +78,11 @@ class NewtonSolver:
     def solve(self, op: HyperelasticOperator, u0: np.ndarray) -> tuple[np.ndarray, NewtonReport]:
         """Equilibrium positions starting from ``u0`` (not modified).
 
+        ``op`` is a :class:`HyperelasticOperator` or any problem with the same interface
+        (``energy_residual``, ``linearize``, ``force_scale``, ``min_cell_size`` and
+        ``symmetric``); a problem without an energy returns ``None`` for it, and the line
+        search then uses the residual norm alone.
+
         Raises
         ------
         ConvergenceError
@@ -92,7 +97,7 @@ class NewtonSolver:
         report.time_assembly += time.perf_counter() - t0
         norm = float(np.linalg.norm(residual))
         report.residual_norms.append(norm)
-        if not np.isfinite(energy):
+        if not _valid(energy, norm):
             report.reason = "initial state has an inverted cell"
             raise ConvergenceError(report.reason, report)
         for iteration in range(1, self.max_iterations + 1):
@@ -105,7 +110,7 @@ class NewtonSolver:
             report.time_assembly += time.perf_counter() - t0
             t0 = time.perf_counter()
             try:
-                self.linear_solver.factorize(matrix)
+                self.linear_solver.factorize(matrix, symmetric=op.symmetric)
                 step = -self.linear_solver.solve(residual)
             except RuntimeError as err:  # singular factorisation
                 report.reason = f"linear solve failed: {err}"
@@ -118,7 +123,7 @@ class NewtonSolver:
             # descent direction (positive definite tangent): Armijo on the energy, the
             # natural merit function of a minimisation; otherwise (past a bifurcation, at a
             # saddle) Armijo on the residual norm
-            slope = float(residual @ step)
+            slope = float(residual @ step) if energy is not None else 0.0
             alpha = 1.0
             for _ in range(self.max_halvings + 1):
                 trial = u + alpha * step
@@ -126,7 +131,7 @@ class NewtonSolver:
                 trial_energy, trial_residual = op.energy_residual(trial)
                 report.time_assembly += time.perf_counter() - t0
                 trial_norm = float(np.linalg.norm(trial_residual))
-                if np.isfinite(trial_energy) and (
+                if _valid(trial_energy, trial_norm) and (
                     (slope < 0 and trial_energy <= energy + 1e-4 * alpha * slope)
                     or trial_norm <= (1 - 1e-4 * alpha) * norm
                 ):
@@ -161,3 +166,9 @@ class NewtonSolver:
             f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
         )
         raise ConvergenceError(report.reason, report)
+
+
+def _valid(energy, norm) -> bool:
+    """A state is usable when no cell is inverted (finite energy, or finite residual for a
+    problem without an energy)."""
+    return bool(np.isfinite(norm) and (energy is None or np.isfinite(energy)))

@@ -83,6 +83,9 @@ class HyperelasticOperator:
         self._x_full = self.reference_positions()
         self.counters = {"energy": 0, "residual": 0, "tangent": 0}
 
+    symmetric = True
+    """The tangent is the Hessian of an energy."""
+
     # state ---------------------------------------------------------------------------------
     @property
     def n_free(self) -> int:

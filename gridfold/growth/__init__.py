@@ -1,0 +1,33 @@
+"""Growth: cortex (eq 9), stress-driven core (eq 10), the paper's effects (eqs 13-16), and
+their time integration through py-pde (explicit steppers, or the implicit solver
+``"implicit-growth"`` registered on import)."""
+
+from .effects import (
+    BandImperfection,
+    CortexGrowthPattern,
+    Effect,
+    HarmonicPerturbation,
+    RandomPerturbation,
+    TargetStressTracking,
+)
+from .implicit import ImplicitGrowthStep
+from .law import GrowthLaw
+from .model import GrowthModel
+from .pde import StressDrivenGrowth
+from .solver import GrowthStepError, ImplicitGrowthSolver, StepRecord
+
+__all__ = [
+    "BandImperfection",
+    "CortexGrowthPattern",
+    "Effect",
+    "GrowthLaw",
+    "GrowthModel",
+    "GrowthStepError",
+    "HarmonicPerturbation",
+    "ImplicitGrowthSolver",
+    "ImplicitGrowthStep",
+    "RandomPerturbation",
+    "StepRecord",
+    "StressDrivenGrowth",
+    "TargetStressTracking",
+]

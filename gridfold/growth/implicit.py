@@ -1,0 +1,126 @@
+"""One backward-Euler step of stress-driven growth as an equilibrium problem for Newton."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..mechanics import HyperelasticOperator
+from . import kernels
+from .model import GrowthModel
+
+_EMPTY = np.zeros(0)
+
+
+class ImplicitGrowthStep:
+    """Equilibrium of the step tau_n -> tau_n + dtau with the core growth condensed out.
+
+    The unknowns are the free node positions, as for :class:`HyperelasticOperator`; every
+    evaluation first solves the local growth update of each core cell
+    (:mod:`gridfold.growth.kernels`). The tangent is the consistent condensed one, so Newton
+    converges quadratically for any dtau / Gamma_G; it is unsymmetric and there is no energy,
+    so the line search uses the residual norm.
+
+    Parameters
+    ----------
+    op : HyperelasticOperator
+        The mechanics of the grid; its ``growth_r``/``growth_t`` are overwritten.
+    model : GrowthModel
+        Growth law and effects.
+    """
+
+    symmetric = False
+
+    def __init__(self, op: HyperelasticOperator, model: GrowthModel):
+        self.op = op
+        self.model = model
+        self.growing = model.growing.astype(np.bool_)
+        self.status = np.zeros(op.grid.n_cells, dtype=np.int64)
+        self._cells = np.arange(op.grid.n_cells)
+
+    @property
+    def n_free(self) -> int:
+        return self.op.n_free
+
+    @property
+    def force_scale(self) -> float:
+        return self.op.force_scale
+
+    @property
+    def min_cell_size(self) -> float:
+        return self.op.min_cell_size
+
+    def prepare(self, log_growth_start: np.ndarray, tau_next: float, dtau: float) -> None:
+        """Set up the step from log G at tau_n (n_cells, 2) to tau_next = tau_n + dtau."""
+        model = self.model
+        self.g_start = np.ascontiguousarray(log_growth_start, dtype=float)
+        self.g_local = self.g_start.copy()
+        self.dtau = dtau
+        self.tau_next = tau_next
+        growth_r = np.exp(self.g_start[:, 0])
+        growth_t = np.exp(self.g_start[:, 1])
+        model.prescribed_growth(tau_next, growth_r, growth_t)
+        self.g_local[~self.growing, 0] = np.log(growth_r[~self.growing])
+        self.g_local[~self.growing, 1] = np.log(growth_t[~self.growing])
+        self.op.growth_r, self.op.growth_t = growth_r, growth_t
+        target_t = model.tangential_target(tau_next)
+        source = model.radial_source(tau_next)
+        self._target_t_cells = _EMPTY if target_t is None else np.ascontiguousarray(target_t)
+        self._source_cells = _EMPTY if source is None else np.ascontiguousarray(source * dtau)
+
+    def _run(self, u, want_hess):
+        op = self.op
+        x = op.positions(u)
+        residual = np.zeros(op.n_free)
+        if want_hess:
+            op._data[:] = 0.0
+        geo = op.geometry
+        self.status[:] = kernels.OK
+        kernels.assemble_step_serial(
+            self._cells,
+            x,
+            op.grid.connectivity,
+            geo.shape_gradients,
+            geo.shape_values,
+            geo.weights,
+            geo.inverse_radius,
+            op.growth_r,
+            op.growth_t,
+            op.grid.radial_direction,
+            op.grid.tangential_direction,
+            op.shear_modulus,
+            op.bulk_modulus,
+            op.grid.axisymmetric,
+            self.growing,
+            self.g_start,
+            self.g_local,
+            self.dtau / self.model.law.gamma_g,
+            1.0 / self.model.stress_scale,
+            self.model.law.target_radial,
+            self.model.law.target_tangential,
+            self._target_t_cells,
+            self._source_cells,
+            op.dofs.free_index,
+            op.pattern.cell_positions,
+            want_hess,
+            residual,
+            op._data,
+            self.status,
+        )
+        if np.any(self.status != kernels.OK):
+            residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
+        return residual
+
+    def energy_residual(self, u):
+        self.op.counters["residual"] += 1
+        return None, self._run(u, False)
+
+    def linearize(self, u) -> tuple[None, np.ndarray, sp.csr_matrix]:
+        self.op.counters["tangent"] += 1
+        residual = self._run(u, True)
+        return None, residual, self.op.tangent_matrix()
+
+    @property
+    def log_growth(self) -> np.ndarray:
+        """log(G_r, G_t) of every cell after the last evaluation, (n_cells, 2)."""
+        return self.g_local

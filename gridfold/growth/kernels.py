@@ -1,0 +1,233 @@
+"""Numba kernel of one backward-Euler growth step with local condensation (eq 10).
+
+For every growing (core) cell and given node positions x, the log growth g = log(G_r, G_t)
+at the end of the step solves the two local equations
+
+    h(g) = g - g_n - (dtau / Gamma_G) (sigma(x, G) / (4 mu_f) - sigma_bar_0) - dtau (S / G_r, 0)
+
+(S: the additive source of eqs 13/15), by a 2x2 Newton iteration, like the return map of
+plasticity. The equilibrium residual R(x) = dE/dx at G(x) then has the consistent tangent
+
+    dR/dx = d2E/dx2 + (d2E/dx dG) diag(G) (dh/dg)^-1 (dtau / (4 mu_f Gamma_G)) dsigma/dx,
+
+cell by cell, with the pattern of the plain tangent (but unsymmetric). Cells that do not grow
+by stress (the cortex, or every cell of an elastic core) keep their prescribed G.
+"""
+
+import numpy as np
+from numba import prange
+
+from .._jit import jit
+from ..mechanics.growth_kernels import (
+    cell_centre_stress_derivatives,
+    cell_gradient_growth_derivative,
+)
+from ..mechanics.kernels import CENTRE, cell_energy
+
+LOCAL_TOLERANCE = 1e-12
+LOCAL_MAX_ITERATIONS = 40
+
+OK = 0
+LOCAL_FAILURE = 1
+INVERTED = 2
+
+
+@jit
+def local_growth_update(
+    xe,
+    dndx_c,
+    n_c,
+    inv_radius_c,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    g_start,
+    g,
+    dtau_gamma,
+    inv_4muf,
+    target_r,
+    target_t,
+    source_dtau,
+    jac_inv,
+    d_dx,
+):
+    """Solve h(g) = 0 in place; fill ``jac_inv`` = (dh/dg)^-1 and ``d_dx`` = dsigma/dx at the
+    solution. Returns a status code (OK, LOCAL_FAILURE, INVERTED)."""
+    d_dg = np.empty((2, 2))
+    h = np.empty(2)
+    norm_old = np.inf
+    for _ in range(LOCAL_MAX_ITERATIONS):
+        gr, gt = np.exp(g[0]), np.exp(g[1])
+        srr, stt = cell_centre_stress_derivatives(
+            xe, dndx_c, n_c, inv_radius_c, gr, gt, e_r, e_t, mu, kappa, axisymmetric, d_dx, d_dg
+        )
+        if not np.isfinite(srr):
+            return INVERTED
+        h[0] = g[0] - g_start[0] - dtau_gamma * (srr * inv_4muf - target_r) - source_dtau / gr
+        h[1] = g[1] - g_start[1] - dtau_gamma * (stt * inv_4muf - target_t)
+        # dh/dg: the stress depends on G = exp(g)
+        a00 = 1.0 - dtau_gamma * inv_4muf * d_dg[0, 0] * gr + source_dtau / gr
+        a01 = -dtau_gamma * inv_4muf * d_dg[0, 1] * gt
+        a10 = -dtau_gamma * inv_4muf * d_dg[1, 0] * gr
+        a11 = 1.0 - dtau_gamma * inv_4muf * d_dg[1, 1] * gt
+        det = a00 * a11 - a01 * a10
+        jac_inv[0, 0] = a11 / det
+        jac_inv[0, 1] = -a01 / det
+        jac_inv[1, 0] = -a10 / det
+        jac_inv[1, 1] = a00 / det
+        norm = max(abs(h[0]), abs(h[1]))
+        if norm < LOCAL_TOLERANCE:
+            return OK
+        if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
+            return LOCAL_FAILURE
+        norm_old = norm
+        step0 = -(jac_inv[0, 0] * h[0] + jac_inv[0, 1] * h[1])
+        step1 = -(jac_inv[1, 0] * h[0] + jac_inv[1, 1] * h[1])
+        scale = min(1.0, 0.5 / max(abs(step0), abs(step1), 1e-300))  # |dlog G| <= 0.5
+        g[0] += scale * step0
+        g[1] += scale * step1
+    return LOCAL_FAILURE
+
+
+def _assemble_step(
+    cells,
+    x,
+    connectivity,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
+    growth_r,
+    growth_t,
+    e_r,
+    e_t,
+    mu,
+    kappa,
+    axisymmetric,
+    growing,
+    g_start,
+    g_local,
+    dtau_gamma,
+    inv_4muf,
+    target_r,
+    target_t,
+    target_t_cells,
+    source_dtau_cells,
+    dof_map,
+    csr_pos,
+    want_hess,
+    residual,
+    data,
+    status,
+):
+    """Residual (and condensed tangent) of one implicit growth step over ``cells``.
+
+    ``growth_r``/``growth_t`` hold the prescribed growth of non-growing cells and receive the
+    local solution of growing ones; ``g_local`` (n_cells, 2) is the local start and solution.
+    ``target_t_cells`` and ``source_dtau_cells`` are empty when no effect asks for them.
+    ``status[cell]`` receives the local status.
+    """
+    has_target_field = target_t_cells.shape[0] > 0
+    has_source = source_dtau_cells.shape[0] > 0
+    for idx in prange(cells.shape[0]):
+        cell = cells[idx]
+        xe = np.empty((4, 2))
+        for node in range(4):
+            xe[node, 0] = x[connectivity[cell, node], 0]
+            xe[node, 1] = x[connectivity[cell, node], 1]
+        grad = np.empty(8)
+        hess = np.empty((8, 8))
+        jac_inv = np.empty((2, 2))
+        d_dx = np.empty((2, 8))
+        if growing[cell]:
+            tt = target_t_cells[cell] if has_target_field else target_t
+            src = source_dtau_cells[cell] if has_source else 0.0
+            code = local_growth_update(
+                xe,
+                dndx[cell, CENTRE],
+                n_pts[CENTRE],
+                inv_radius[cell, CENTRE],
+                e_r[cell],
+                e_t[cell],
+                mu[cell],
+                kappa[cell],
+                axisymmetric,
+                g_start[cell],
+                g_local[cell],
+                dtau_gamma,
+                inv_4muf,
+                target_r,
+                tt,
+                src,
+                jac_inv,
+                d_dx,
+            )
+            status[cell] = code
+            if code != OK:
+                continue
+            growth_r[cell] = np.exp(g_local[cell, 0])
+            growth_t[cell] = np.exp(g_local[cell, 1])
+        energy = cell_energy(
+            xe,
+            dndx[cell],
+            n_pts,
+            weights[cell],
+            inv_radius[cell],
+            growth_r[cell],
+            growth_t[cell],
+            e_r[cell],
+            e_t[cell],
+            mu[cell],
+            kappa[cell],
+            axisymmetric,
+            True,
+            want_hess,
+            grad,
+            hess,
+        )
+        if not np.isfinite(energy):
+            status[cell] = INVERTED
+            continue
+        if want_hess and growing[cell]:
+            mixed = np.empty((8, 2))
+            cell_gradient_growth_derivative(
+                xe,
+                dndx[cell],
+                n_pts,
+                weights[cell],
+                inv_radius[cell],
+                growth_r[cell],
+                growth_t[cell],
+                e_r[cell],
+                e_t[cell],
+                mu[cell],
+                kappa[cell],
+                axisymmetric,
+                mixed,
+            )
+            # dG/dx = diag(G) (dh/dg)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
+            dgdx = np.empty((2, 8))
+            scale = dtau_gamma * inv_4muf
+            for c in range(8):
+                v0 = scale * (jac_inv[0, 0] * d_dx[0, c] + jac_inv[0, 1] * d_dx[1, c])
+                v1 = scale * (jac_inv[1, 0] * d_dx[0, c] + jac_inv[1, 1] * d_dx[1, c])
+                dgdx[0, c] = growth_r[cell] * v0
+                dgdx[1, c] = growth_t[cell] * v1
+            for r in range(8):
+                for c in range(8):
+                    hess[r, c] += mixed[r, 0] * dgdx[0, c] + mixed[r, 1] * dgdx[1, c]
+        for r in range(8):
+            dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
+            if dof >= 0:
+                residual[dof] += grad[r]
+        if want_hess:
+            for r in range(8):
+                for c in range(8):
+                    pos = csr_pos[cell, r, c]
+                    if pos >= 0:
+                        data[pos] += hess[r, c]
+
+
+assemble_step_serial = jit(_assemble_step)

@@ -1,0 +1,99 @@
+"""Stress-driven growth as a py-pde PDE: the state is (G_r, G_t) on the logical grid."""
+
+from __future__ import annotations
+
+import numpy as np
+import pde
+from pde import FieldCollection, PDEBase
+
+from ..mechanics import Dirichlet, HyperelasticOperator, NewtonSolver
+from .model import GrowthModel
+
+
+class StressDrivenGrowth(PDEBase):
+    """dG/dtau of eqs 9-10 (and 13-16) for the current growth, at mechanical equilibrium.
+
+    The state is a :class:`~pde.FieldCollection` of two :class:`~pde.ScalarField` on
+    ``model.grid.logical``: G_r and G_t. :meth:`evolution_rate` solves equilibrium for the
+    state's growth (warm-started from the last displacement) and returns the rates; any
+    py-pde stepper can integrate it (``backend="numpy"``). The implicit route
+    (:class:`~gridfold.growth.solver.ImplicitGrowthSolver`) uses the same object for the
+    mechanics and the model.
+
+    Parameters
+    ----------
+    model : GrowthModel
+        Law and effects.
+    conditions : list of Dirichlet
+        Boundary conditions of the mechanics.
+    newton : NewtonSolver, optional
+        Equilibrium solver.
+    parallel : bool
+        Threaded assembly.
+    """
+
+    check_implementation = False
+
+    def __init__(
+        self,
+        model: GrowthModel,
+        conditions: list[Dirichlet],
+        *,
+        newton: NewtonSolver | None = None,
+        parallel: bool = False,
+    ):
+        super().__init__()
+        self.model = model
+        self.op = HyperelasticOperator(model.grid, model.material, conditions, parallel=parallel)
+        self.newton = newton or NewtonSolver()
+        self.u = self.op.free_vector(self.op.reference_positions())
+        self.velocity = np.zeros_like(self.u)  # du/dtau of the last step, for predictors
+        self.counters = {"equilibrium_solves": 0, "newton_iterations": 0}
+
+    @property
+    def grid(self):
+        return self.model.grid
+
+    def initial_state(self) -> FieldCollection:
+        """G_r = G_t = 1 everywhere (tau = 0)."""
+        logical = self.grid.logical
+        return FieldCollection(
+            [pde.ScalarField(logical, 1.0, label="G_r"), pde.ScalarField(logical, 1.0, label="G_t")]
+        )
+
+    def growth_arrays(self, state: FieldCollection, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per-cell G_r, G_t of ``state``, with the prescribed cells set exactly at tau."""
+        growth_r = state[0].data.ravel().copy()
+        growth_t = state[1].data.ravel().copy()
+        self.model.prescribed_growth(tau, growth_r, growth_t)
+        return growth_r, growth_t
+
+    def equilibrate(self, growth_r: np.ndarray, growth_t: np.ndarray) -> dict[str, np.ndarray]:
+        """Solve equilibrium for the given growth (from the last displacement); stresses."""
+        self.op.set_growth(growth_r, growth_t)
+        self.u, report = self.newton.solve(self.op, self.u)
+        self.counters["equilibrium_solves"] += 1
+        self.counters["newton_iterations"] += report.iterations
+        return self.op.stress(self.op.positions(self.u))
+
+    def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        growth_r, growth_t = self.growth_arrays(state, t)
+        stress = self.equilibrate(growth_r, growth_t)
+        rate_r, rate_t = self.model.growth_rate(t, stress["rr"], stress["tt"], growth_r, growth_t)
+        shape = self.grid.shape
+        return FieldCollection(
+            [
+                pde.ScalarField(self.grid.logical, rate_r.reshape(shape)),
+                pde.ScalarField(self.grid.logical, rate_t.reshape(shape)),
+            ]
+        )
+
+    def log_growth_rate(self, growth_r, growth_t, tau) -> np.ndarray:
+        """d log G / dtau at the current equilibrium (n_cells, 2)."""
+        stress = self.op.stress(self.op.positions(self.u))
+        rate_r, rate_t = self.model.growth_rate(tau, stress["rr"], stress["tt"], growth_r, growth_t)
+        return np.stack([rate_r / growth_r, rate_t / growth_t], axis=1)
+
+    def positions(self) -> np.ndarray:
+        """Current node positions (n_nodes, 2), a copy."""
+        return self.op.positions(self.u).copy()

@@ -1,0 +1,165 @@
+"""Implicit (backward-Euler) stepping of stress-driven growth under py-pde's Controller."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pde.solvers.base import SolverBase
+from pde.trackers.base import FinishedSimulation
+
+from ..mechanics import ConvergenceError
+from .implicit import ImplicitGrowthStep
+from .pde import StressDrivenGrowth
+
+
+@dataclass
+class StepRecord:
+    """One accepted step, as seen by step monitors."""
+
+    tau: float
+    dtau: float
+    newton_iterations: int
+    error: float
+
+
+class GrowthStepError(RuntimeError):
+    """The implicit stepper could not continue (step size below its minimum)."""
+
+
+class ImplicitGrowthSolver(SolverBase):
+    """Backward Euler in log G with the core growth condensed into the equilibrium Newton.
+
+    Each step from tau_n to tau_n + dtau solves, by Newton on the node positions, the
+    equilibrium with every core cell's growth given by the implicit local update of eq 10
+    (:class:`~gridfold.growth.implicit.ImplicitGrowthStep`). Backward Euler is L-stable, so
+    the step is limited by accuracy, not by Gamma_G: after the fast initial relaxation
+    (time scale Gamma_G) the growth follows the slow cortical loading and steps grow.
+
+    The local error of a step is estimated as dtau/2 * max |d log G/dtau (end) - (start)|
+    over the growing cells (the leading backward-Euler error term), against ``tolerance``;
+    the next step is dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``.
+    A step whose Newton solve fails is cut by 4. Steps land on the effects' breakpoints
+    (e.g. the end of the eq 13 imperfection) and on the Controller's interrupt times.
+
+    ``monitors`` are called after every accepted step with the PDE and a
+    :class:`StepRecord`; one that returns a string stops the run
+    (:class:`~pde.trackers.base.FinishedSimulation` with that reason).
+
+    Registered in py-pde as ``"implicit-growth"``.
+    """
+
+    name = "implicit-growth"
+
+    def __init__(
+        self,
+        pde: StressDrivenGrowth,
+        *,
+        backend: str = "numpy",
+        tolerance: float = 1e-3,
+        dt_max: float = 0.05,
+        dt_min: float = 1e-9,
+        monitors: Sequence[Callable] = (),
+    ):
+        super().__init__(pde, backend=backend)
+        if not tolerance > 0:
+            msg = f"tolerance must be > 0, got {tolerance!r}"
+            raise ValueError(msg)
+        self.tolerance = tolerance
+        self.dt_max = dt_max
+        self.dt_min = dt_min
+        self.monitors = list(monitors)
+        self._rate = None  # d log G / dtau at the end of the last step, and its tau
+        self.last_accepted = None  # (tau, log G, d log G / dtau) of the last accepted step
+
+    def restore(self, tau: float, rate: np.ndarray) -> None:
+        """Continue from a checkpoint: the last step's d log G / dtau at tau, so that the
+        resumed run takes the same steps as an uninterrupted one."""
+        self._rate = (float(tau), np.asarray(rate, dtype=float))
+
+    def make_stepper(self, state, dt=None):
+        self._select_backend(state)
+        pde = self.pde
+        model = pde.model
+        problem = ImplicitGrowthStep(pde.op, model)
+        growing = model.growing
+        breakpoints = np.array(model.breakpoints())
+        # info["dt"] stays None: the Controller then fires trackers exactly on their times
+        self.info.update(
+            dt=None,
+            dt_current=float(dt or 1e-3),
+            steps=0,
+            rejected=0,
+            newton_iterations=0,
+            equilibrium_solves=0,
+        )
+        n_cells = pde.grid.n_cells
+        shape = state.data.shape
+
+        def stepper(field, t_start, t_end):
+            t = float(t_start)
+            g = np.log(field.data.reshape(2, n_cells).T.copy())
+            if self._rate is not None and np.isclose(self._rate[0], t, rtol=0, atol=1e-14):
+                rate = self._rate[1]
+            else:  # start of a run or a resume: the rate of eq 10 at the equilibrium of t
+                growth_r, growth_t = np.exp(g[:, 0]), np.exp(g[:, 1])
+                model.prescribed_growth(t, growth_r, growth_t)
+                pde.equilibrate(growth_r, growth_t)
+                self.info["equilibrium_solves"] += 1
+                rate = pde.log_growth_rate(growth_r, growth_t, t)
+            stop_reason = None
+            while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
+                h_opt = self.info["dt_current"]
+                h = min(h_opt, t_end - t)
+                ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + h)]
+                if ahead.size:
+                    h = ahead[0] - t
+                problem.prepare(g, t + h, h)
+                self.info["equilibrium_solves"] += 1
+                try:
+                    u_new, report = pde.newton.solve(problem, pde.u + h * pde.velocity)
+                except ConvergenceError as err:
+                    self.info["rejected"] += 1
+                    self.info["newton_iterations"] += err.report.iterations
+                    self.info["dt_current"] = h / 4
+                    if h / 4 < self.dt_min:
+                        msg = (
+                            f"implicit growth step fell below dt_min={self.dt_min:g} at "
+                            f"tau={t:.6g}: {err}"
+                        )
+                        raise GrowthStepError(msg) from err
+                    continue
+                self.info["newton_iterations"] += report.iterations
+                g_new = problem.log_growth.copy()
+                rate_new = (g_new - g) / h
+                error = (
+                    0.5 * h * float(np.max(np.abs(rate_new[growing] - rate[growing])))
+                    if growing.any()
+                    else 0.0
+                )
+                factor = min(2.0, max(0.2, 0.9 * np.sqrt(self.tolerance / max(error, 1e-300))))
+                if error > self.tolerance and h > self.dt_min:
+                    self.info["rejected"] += 1
+                    self.info["dt_current"] = max(h * factor, self.dt_min)
+                    continue
+                pde.velocity = (u_new - pde.u) / h
+                pde.u = u_new
+                g, rate, t = g_new, rate_new, t + h
+                self.last_accepted = (t, g, rate)
+                self.info["steps"] += 1
+                # a step cut short (interrupt, breakpoint) may shrink but not grow dt
+                grown = h * factor if h >= h_opt * (1 - 1e-12) else min(h_opt, h * factor)
+                self.info["dt_current"] = min(self.dt_max, max(grown, self.dt_min))
+                record = StepRecord(t, h, report.iterations, error)
+                for monitor in self.monitors:
+                    reason = monitor(pde, record)
+                    stop_reason = stop_reason or reason
+            self._rate = (t, rate)
+            pde.op.set_growth(np.exp(g[:, 0]), np.exp(g[:, 1]))
+            field.data[...] = np.exp(g).T.reshape(shape)
+            if stop_reason is not None:
+                raise FinishedSimulation(stop_reason)
+            return t
+
+        return stepper

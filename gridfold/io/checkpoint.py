@@ -1,0 +1,91 @@
+"""Checkpoints of a growth run: everything needed to continue it exactly."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_npz_atomic
+
+CHECKPOINT_NAME = "checkpoint.npz"
+
+
+@dataclass
+class Checkpoint:
+    """State after an accepted step.
+
+    Attributes
+    ----------
+    tau : float
+        Scaled time of the state.
+    log_growth : numpy.ndarray
+        log(G_r, G_t) per cell, (n_cells, 2).
+    rate : numpy.ndarray
+        d log G/dtau of the last step (the stepper's error estimate needs it), (n_cells, 2).
+    positions, velocity : numpy.ndarray
+        Free node positions and their tau-derivative (predictor).
+    dt : float
+        The stepper's next step.
+    counters : dict
+        Steps, rejections, Newton iterations, equilibrium solves so far.
+    history : dict
+        Per-step records so far (lists of equal length).
+    settings : dict
+        The run settings, to refuse a resume with different ones.
+    """
+
+    tau: float
+    log_growth: np.ndarray
+    rate: np.ndarray
+    positions: np.ndarray
+    velocity: np.ndarray
+    dt: float
+    counters: dict = field(default_factory=dict)
+    history: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+
+    def save(self, folder) -> Path:
+        meta = {
+            "tau": self.tau,
+            "dt": self.dt,
+            "counters": self.counters,
+            "settings": self.settings,
+        }
+        history = {f"history_{k}": np.asarray(v, dtype=float) for k, v in self.history.items()}
+        return write_npz_atomic(
+            Path(folder) / CHECKPOINT_NAME,
+            log_growth=self.log_growth,
+            rate=self.rate,
+            positions=self.positions,
+            velocity=self.velocity,
+            meta=np.array(json.dumps(meta)),
+            **history,
+        )
+
+    @classmethod
+    def load(cls, folder) -> Checkpoint:
+        path = Path(folder) / CHECKPOINT_NAME
+        if not path.exists():
+            msg = f"no checkpoint to resume from: {path} does not exist"
+            raise FileNotFoundError(msg)
+        with np.load(path) as data:
+            meta = json.loads(str(data["meta"]))
+            history = {
+                k[len("history_") :]: data[k].tolist()
+                for k in data.files
+                if k.startswith("history_")
+            }
+            return cls(
+                meta["tau"],
+                data["log_growth"],
+                data["rate"],
+                data["positions"],
+                data["velocity"],
+                meta["dt"],
+                meta["counters"],
+                history,
+                meta["settings"],
+            )

@@ -1,0 +1,70 @@
+"""Scenes: the TOML description of one simulation case, validated before any work is done.
+
+:mod:`~gridfold.scene.schema` holds the structure (one frozen dataclass per section, one per
+effect type), :mod:`~gridfold.scene.validate` the checks, :mod:`~gridfold.scene.load` the
+readers, and ``presets/`` one TOML file per case of the paper.
+"""
+
+from .load import (
+    apply_overrides,
+    list_presets,
+    load_scene,
+    loads_scene,
+    parse_override,
+    preset_path,
+    preset_text,
+)
+from .schema import (
+    EFFECTS,
+    SECTIONS,
+    BandImperfection,
+    CortexGrowthPattern,
+    Effect,
+    Geometry,
+    Grid,
+    Growth,
+    HarmonicPerturbation,
+    KeySpec,
+    Material,
+    Meta,
+    Output,
+    RandomPerturbation,
+    Run,
+    Scene,
+    SceneError,
+    Solver,
+    TargetStressTracking,
+    key_specs,
+    key_table,
+)
+
+__all__ = [
+    "EFFECTS",
+    "SECTIONS",
+    "BandImperfection",
+    "CortexGrowthPattern",
+    "Effect",
+    "Geometry",
+    "Grid",
+    "Growth",
+    "HarmonicPerturbation",
+    "KeySpec",
+    "Material",
+    "Meta",
+    "Output",
+    "RandomPerturbation",
+    "Run",
+    "Scene",
+    "SceneError",
+    "Solver",
+    "TargetStressTracking",
+    "apply_overrides",
+    "key_specs",
+    "key_table",
+    "list_presets",
+    "load_scene",
+    "loads_scene",
+    "parse_override",
+    "preset_path",
+    "preset_text",
+]

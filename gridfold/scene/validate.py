@@ -1,0 +1,345 @@
+"""Validation of raw scene data against :mod:`gridfold.scene.schema`.
+
+:func:`resolve` checks everything before any work is done and returns the fully resolved data
+(every key present, defaults filled in, integers in float keys converted). The first problem
+raises one :class:`SceneError` whose message names the key path, the offending value and what
+is allowed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from .schema import (
+    CURVED_KINDS,
+    EFFECTS,
+    SECTION_ORDER,
+    SECTIONS,
+    KeySpec,
+    SceneError,
+    format_value,
+    key_specs,
+)
+
+__all__ = ["resolve", "suggest"]
+
+
+def suggest(word: str, candidates: Any, prefix: str = "") -> str:
+    """``"; did you mean 'prefix.x'?"`` for the nearest candidate x (difflib), or ``""``.
+
+    A candidate that starts with or contains ``word`` (``band`` -> ``band_imperfection``)
+    counts as near when difflib finds nothing.
+    """
+    word = str(word)
+    candidates = [str(c) for c in candidates]
+    match = difflib.get_close_matches(word, candidates, n=1, cutoff=0.6)
+    if not match and len(word) >= 3:
+        match = [c for c in candidates if c.startswith(word)] or [
+            c for c in candidates if word in c
+        ]
+    return f"; did you mean {prefix + match[0]!r}?" if match else ""
+
+
+class _Checker:
+    def __init__(self, source: str):
+        self.prefix = f"{source}: " if source else ""
+
+    def fail(self, path: str, value: Any, problem: str, allowed: str = "") -> SceneError:
+        msg = f"{self.prefix}{path} = {format_value(value)}: {problem}"
+        if allowed:
+            msg += f"; allowed: {allowed}"
+        return SceneError(msg, path, value)
+
+    def value(self, path: str, value: Any, spec: KeySpec) -> Any:
+        allowed = f"{spec.allowed()} ({spec.description})"
+        if value is None:
+            if spec.nullable:
+                return None
+            raise self.fail(path, value, "must not be null", allowed)
+        kind = spec.type
+        if kind == "float":
+            value = self._number(path, value, allowed)
+        elif kind == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise self.fail(
+                    path, value, f"wrong type ({_type_name(value)}), expected an integer", allowed
+                )
+        elif kind == "bool":
+            if not isinstance(value, bool):
+                raise self.fail(
+                    path,
+                    value,
+                    f"wrong type ({_type_name(value)}), expected true or false",
+                    allowed,
+                )
+        elif kind == "str":
+            if not isinstance(value, str):
+                raise self.fail(
+                    path, value, f"wrong type ({_type_name(value)}), expected a string", allowed
+                )
+            if spec.choices is not None and value not in spec.choices:
+                raise self.fail(
+                    path, value, "not a valid choice" + suggest(value, spec.choices), allowed
+                )
+        elif kind == "floats":
+            if not isinstance(value, (list, tuple)):
+                raise self.fail(
+                    path,
+                    value,
+                    f"wrong type ({_type_name(value)}), expected an array of numbers",
+                    allowed,
+                )
+            value = tuple(self._number(f"{path}.{i}", v, allowed) for i, v in enumerate(value))
+        self._range(path, value, spec, allowed)
+        return value
+
+    def _number(self, path: str, value: Any, allowed: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(
+                path, value, f"wrong type ({_type_name(value)}), expected a number", allowed
+            )
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(path, value, "must be finite", allowed)
+        return value
+
+    def _range(self, path: str, value: Any, spec: KeySpec, allowed: str) -> None:
+        values = value if isinstance(value, tuple) else (value,)
+        for v in values:
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                continue
+            if (
+                (spec.gt is not None and not v > spec.gt)
+                or (spec.ge is not None and not v >= spec.ge)
+                or (spec.lt is not None and not v < spec.lt)
+                or (spec.le is not None and not v <= spec.le)
+            ):
+                raise self.fail(path, value, "out of range", allowed)
+
+    def table(
+        self, path: str, raw: Any, cls: type, skip: tuple[str, ...] = (), label: str = ""
+    ) -> dict:
+        """Check one table against the keys of ``cls``; return it resolved with defaults."""
+        if not isinstance(raw, Mapping):
+            raise self.fail(
+                path,
+                raw,
+                f"wrong type ({_type_name(raw)}), expected a table",
+                f"a table with keys {', '.join(key_specs(cls))}",
+            )
+        specs = key_specs(cls)
+        for key in raw:
+            if key in skip:
+                continue
+            if key not in specs:
+                hint = suggest(key, specs, prefix=f"{path}.")
+                if not hint:
+                    hint = _elsewhere(key, path)
+                raise self.fail(
+                    f"{path}.{key}",
+                    raw[key],
+                    "unknown key" + hint,
+                    "keys of " + (label or f"[{path}]") + ": " + ", ".join(specs),
+                )
+        out = {}
+        for name, spec in specs.items():
+            key_path = f"{path}.{name}"
+            if name not in raw:
+                if spec.required:
+                    raise SceneError(
+                        f"{self.prefix}missing required key {key_path} ({spec.description}); "
+                        f"allowed: {spec.allowed()}",
+                        key_path,
+                        None,
+                    )
+                out[name] = spec.default
+            else:
+                out[name] = self.value(key_path, raw[name], spec)
+        return out
+
+
+def _type_name(value: Any) -> str:
+    return {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "an array",
+        tuple: "an array",
+        dict: "a table",
+    }.get(type(value), "a " + type(value).__name__)
+
+
+def _elsewhere(key: str, here: str) -> str:
+    """A hint naming the section(s) where ``key`` (or a close match) is a valid key."""
+    homes = [s for s in SECTIONS if key in key_specs(SECTIONS[s]) and s != here]
+    if homes:
+        return f"; did you mean {homes[0] + '.' + key!r}?"
+    everything = {f"{s}.{k}": k for s in SECTIONS for k in key_specs(SECTIONS[s])}
+    match = difflib.get_close_matches(key, list(everything.values()), n=1, cutoff=0.75)
+    if match:
+        full = next(p for p, k in everything.items() if k == match[0])
+        return f"; did you mean {full!r}?"
+    return ""
+
+
+def resolve(data: Any, source: str = "") -> dict[str, Any]:
+    """Validate raw scene data (TOML tables or :meth:`Scene.to_dict` output) and resolve it."""
+    check = _Checker(source)
+    if not isinstance(data, Mapping):
+        raise check.fail("", data, "a scene must be a table of sections", "[meta], [geometry], …")
+    for name in data:
+        if name not in SECTION_ORDER:
+            hint = suggest(name, SECTION_ORDER) or _elsewhere(str(name), "")
+            raise check.fail(
+                str(name),
+                data[name],
+                "unknown section" + hint,
+                "sections " + ", ".join(SECTION_ORDER),
+            )
+    out: dict[str, Any] = {}
+    for name in SECTION_ORDER:
+        if name == "effects":
+            continue
+        out[name] = check.table(name, data.get(name, {}), SECTIONS[name])
+    out["effects"] = _effects(check, data.get("effects", []))
+    _fit(check, data, out)
+    return {name: out[name] for name in SECTION_ORDER}
+
+
+def _effects(check: _Checker, raw: Any) -> list[dict[str, Any]]:
+    valid = ", ".join(EFFECTS)
+    if not isinstance(raw, (list, tuple)):
+        raise check.fail(
+            "effects",
+            raw,
+            f"wrong type ({_type_name(raw)}), expected an array of tables ([[effects]])",
+            f"tables with type = one of {valid}",
+        )
+    out = []
+    seen: dict[str, int] = {}
+    for i, entry in enumerate(raw):
+        path = f"effects.{i}"
+        if not isinstance(entry, Mapping):
+            raise check.fail(
+                path,
+                entry,
+                f"wrong type ({_type_name(entry)}), expected a table",
+                f"a table with type = one of {valid}",
+            )
+        if "type" not in entry:
+            raise SceneError(
+                f"{check.prefix}missing required key {path}.type (the effect type); "
+                f"allowed: one of {valid}",
+                f"{path}.type",
+                None,
+            )
+        kind = entry["type"]
+        if not isinstance(kind, str) or kind not in EFFECTS:
+            problem = "unknown effect type" + (
+                suggest(kind, EFFECTS) if isinstance(kind, str) else ""
+            )
+            raise check.fail(f"{path}.type", kind, problem, f"one of {valid}")
+        if kind in seen:
+            raise check.fail(
+                f"{path}.type",
+                kind,
+                f"duplicate effect (already given as effects.{seen[kind]})",
+                "each effect type at most once",
+            )
+        seen[kind] = i
+        out.append(
+            {"type": kind, **check.table(path, entry, EFFECTS[kind], skip=("type",), label=kind)}
+        )
+    return out
+
+
+def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
+    """Rules that involve more than one key: geometry, solver steps, snapshots, effects."""
+    geo = out["geometry"]
+    kind = geo["kind"]
+    raw_geo = raw.get("geometry", {})
+    for name, spec in key_specs(SECTIONS["geometry"]).items():
+        if (
+            spec.applies_to is not None
+            and kind not in spec.applies_to
+            and name in raw_geo
+            and geo[name] != spec.default
+        ):
+            raise check.fail(
+                f"geometry.{name}",
+                geo[name],
+                f"applies only to kind {' or '.join(map(repr, spec.applies_to))}, "
+                f"but geometry.kind = {kind!r}",
+                "leave it out for this kind",
+            )
+    h = geo["cortex_thickness"]
+    if kind == "rectangle":
+        if not h < geo["core_depth"]:
+            raise check.fail(
+                "geometry.cortex_thickness",
+                h,
+                "cortex thicker than the domain",
+                f"< geometry.core_depth = {geo['core_depth']:g}",
+            )
+    else:
+        room = (1.0 - geo["inner_radius"]) * min(geo["a"], geo["b"])
+        if not h < room:
+            raise check.fail(
+                "geometry.cortex_thickness",
+                h,
+                "cortex thicker than the domain",
+                f"< (1 - inner_radius)·min(a, b) = {room:g} (the shell between the inner "
+                "boundary and the surface)",
+            )
+
+    solver = out["solver"]
+    if solver["dt_initial"] > solver["dt_max"]:
+        raise check.fail(
+            "solver.dt_initial",
+            solver["dt_initial"],
+            "larger than solver.dt_max",
+            f"<= solver.dt_max = {solver['dt_max']:g}",
+        )
+
+    run = out["run"]
+    for i, tau in enumerate(run["snapshots"]):
+        if not 0.0 <= tau <= run["tau_end"]:
+            raise check.fail(
+                f"run.snapshots.{i}",
+                tau,
+                "snapshot outside the run",
+                f"τ in [0, run.tau_end = {run['tau_end']:g}]",
+            )
+    run["snapshots"] = tuple(sorted(set(run["snapshots"])))
+
+    elastic = out["growth"]["core"] == "elastic"
+    for i, effect in enumerate(out["effects"]):
+        cls = EFFECTS[effect["type"]]
+        if elastic and cls.core_growth:
+            raise check.fail(
+                f"effects.{i}.type",
+                effect["type"],
+                f"acts on the stress-dependent core growth ({cls.equation}), which does not "
+                'apply with growth.core = "elastic"',
+                'growth.core = "stress", or only cortex_growth_pattern with an elastic core',
+            )
+        if "half_width" in effect:
+            hw = effect["half_width"]
+            if kind == "rectangle" and not hw < geo["length"] / 2:
+                raise check.fail(
+                    f"effects.{i}.half_width",
+                    hw,
+                    "band wider than the rectangle (|x| < half_width)",
+                    f"< geometry.length / 2 = {geo['length'] / 2:g}",
+                )
+            if kind in CURVED_KINDS and not hw < math.pi:
+                raise check.fail(
+                    f"effects.{i}.half_width",
+                    hw,
+                    f"band wider than the {kind} (half_width is in radians)",
+                    "< π",
+                )

@@ -1,0 +1,231 @@
+"""Run stress-driven growth to a final tau or a fold amplitude, with outputs and resume."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pde
+from pde import Controller
+
+from .. import __version__
+from ..grids import MaterialGrid
+from ..growth import Effect, GrowthLaw, GrowthModel, ImplicitGrowthSolver, StressDrivenGrowth
+from ..io import write_json_atomic
+from ..io.checkpoint import Checkpoint
+from ..io.fields import SnapshotWriter
+from ..mechanics import Dirichlet, Material, NewtonSolver
+from .monitors import Checkpointer, History, Progress
+
+STEPPERS = ("implicit-growth", "runge-kutta")
+
+
+@dataclass
+class RunSettings:
+    """How far and how accurately to integrate, and what to record.
+
+    Parameters
+    ----------
+    tau_end : float
+        Final scaled time.
+    snapshots : tuple of float
+        tau values at which fields are stored in ``fields.h5`` (the final state always is).
+    stop_fold_amplitude : float, optional
+        Stop once the fold amplitude reaches this many cortex thicknesses.
+    stepper : {"implicit-growth", "runge-kutta"}
+        The implicit backward-Euler solver (default; stable for any Gamma_G), or py-pde's
+        adaptive explicit Runge-Kutta (for comparison: its step is bounded by Gamma_G).
+    tolerance : float
+        Local error per step (log G for the implicit stepper, py-pde's absolute error on G
+        for Runge-Kutta).
+    dt_initial, dt_max : float
+        First and largest step.
+    checkpoint_every : int
+        Accepted steps between checkpoints.
+    newton_tol : float
+        Relative residual tolerance of the equilibrium solves.
+    linear_solver : str
+        Sparse direct solver.
+    progress : bool
+        Show a progress bar.
+    """
+
+    tau_end: float
+    snapshots: tuple[float, ...] = ()
+    stop_fold_amplitude: float | None = None
+    stepper: str = "implicit-growth"
+    tolerance: float = 1e-3
+    dt_initial: float = 1e-3
+    dt_max: float = 0.05
+    checkpoint_every: int = 10
+    newton_tol: float = 1e-9
+    linear_solver: str = "superlu"
+    progress: bool = True
+
+    def __post_init__(self):
+        if self.stepper not in STEPPERS:
+            msg = f"stepper must be one of {STEPPERS}, got {self.stepper!r}"
+            raise ValueError(msg)
+        if not self.tau_end > 0:
+            msg = f"tau_end must be > 0, got {self.tau_end!r}"
+            raise ValueError(msg)
+        self.snapshots = tuple(sorted(float(t) for t in self.snapshots))
+
+
+@dataclass
+class GrowthSetup:
+    """What to simulate: grid, materials, growth law, effects, boundary conditions."""
+
+    grid: MaterialGrid
+    material: Material
+    law: GrowthLaw
+    effects: list[Effect] = field(default_factory=list)
+    conditions: list[Dirichlet] = field(default_factory=list)
+    cortex_thickness: float = 0.05
+
+
+@dataclass
+class RunResult:
+    """How a run ended and what it cost."""
+
+    tau_final: float
+    converged: bool
+    stop_reason: str
+    counters: dict
+    history: dict
+    wall_time_s: float
+    out_dir: Path
+    tau_onset: float | None = None
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["out_dir"] = str(self.out_dir)
+        return data
+
+
+def run_growth(
+    setup: GrowthSetup,
+    settings: RunSettings,
+    out_dir,
+    *,
+    resume: bool = False,
+    onset_threshold: float = 0.1,
+) -> RunResult:
+    """Integrate the growth of ``setup`` and write ``fields.h5``, ``history.json``,
+    ``checkpoint.npz`` into ``out_dir``.
+
+    With ``resume=True`` the run continues from ``out_dir/checkpoint.npz`` and takes the same
+    steps as an uninterrupted run would. Ctrl-C stops cleanly: the last accepted step is
+    checkpointed.
+
+    Returns
+    -------
+    RunResult
+        ``converged`` is False when the run stopped on an error (the last good state is in
+        the checkpoint); ``tau_onset`` is the first tau where the fold amplitude passes
+        ``onset_threshold`` cortex thicknesses.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
+    newton = NewtonSolver(residual_tol=settings.newton_tol, linear_solver=settings.linear_solver)
+    eq = StressDrivenGrowth(model, setup.conditions, newton=newton)
+    settings_record = {k: v for k, v in asdict(settings).items() if k != "progress"}
+    history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
+    state = eq.initial_state()
+    tau_start, offsets, dt = 0.0, {}, settings.dt_initial
+    checkpoint = None
+    if resume:
+        checkpoint = Checkpoint.load(out_dir)
+        if checkpoint.settings != settings_record:
+            msg = (
+                f"cannot resume {out_dir}: its checkpoint was written with settings "
+                f"{checkpoint.settings}, not {settings_record}"
+            )
+            raise ValueError(msg)
+        tau_start, offsets, dt = checkpoint.tau, checkpoint.counters, checkpoint.dt
+        growth = np.exp(checkpoint.log_growth)
+        state.data[...] = growth.T.reshape(state.data.shape)
+        eq.u, eq.velocity = checkpoint.positions.copy(), checkpoint.velocity.copy()
+        history.rows = {k: list(v) for k, v in checkpoint.history.items()}
+        writer = SnapshotWriter.resume(out_dir / "fields.h5", setup.grid, tau_start)
+    else:
+        writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
+
+    def store(field_state, t):
+        growth_r, growth_t = eq.growth_arrays(field_state, t)
+        positions = eq.positions()
+        writer.add(
+            t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
+        )
+
+    snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
+    trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
+    progress = Progress(tau_start, settings.tau_end, history, settings.progress)
+    converged, error = True, ""
+    if settings.stepper == "implicit-growth":
+        solver = ImplicitGrowthSolver(eq, tolerance=settings.tolerance, dt_max=settings.dt_max)
+        if checkpoint is not None:
+            solver.restore(checkpoint.tau, checkpoint.rate)
+        keeper = Checkpointer(
+            out_dir, solver, history, settings_record, settings.checkpoint_every, offsets
+        )
+        solver.monitors = [history, keeper, progress]
+    else:
+        if resume:
+            raise ValueError("resume is supported for the implicit-growth stepper only")
+        solver = pde.solvers.RungeKuttaSolver(
+            eq, backend="numpy", adaptive=True, tolerance=settings.tolerance
+        )
+        solver.dt_max = settings.dt_max
+        keeper = None
+
+        def watch(field_state, t):
+            record = type(
+                "Record", (), {"tau": t, "dtau": np.nan, "newton_iterations": 0, "error": np.nan}
+            )
+            reason = history(eq, record)
+            progress(eq, record)
+            if reason:
+                raise pde.trackers.base.FinishedSimulation(reason)
+
+        trackers.append(pde.CallbackTracker(watch, interrupts=settings.dt_max / 10))
+    controller = Controller(solver, t_range=(tau_start, settings.tau_end), tracker=trackers)
+    try:
+        final = controller.run(state, dt=dt)
+    except Exception as err:  # a failed solve is reported, the last good state is kept
+        converged, error = False, f"{type(err).__name__}: {err}"
+        final = None
+    finally:
+        progress.close()
+        if keeper is not None:
+            keeper.write()
+    if final is not None:
+        tau_final = float(controller.info.get("t_final", settings.tau_end))
+        store(final, tau_final)
+        stop_reason = str(controller.info.get("stop_reason", "tau_end"))
+        if stop_reason == "Reached final time":
+            stop_reason = "tau_end"
+    else:
+        tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
+        stop_reason = error
+    counters = keeper.counters() if keeper is not None else dict(eq.counters)
+    if keeper is None:
+        counters["steps"] = int(solver.info.get("steps", 0))
+    result = RunResult(
+        tau_final,
+        converged,
+        stop_reason,
+        counters,
+        {k: list(v) for k, v in history.rows.items()},
+        time.perf_counter() - start,
+        out_dir,
+        history.onset(onset_threshold),
+    )
+    write_json_atomic(
+        out_dir / "history.json", {"gridfold_version": __version__, **result.to_dict()}
+    )
+    return result
