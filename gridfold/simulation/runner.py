@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -133,7 +134,10 @@ def run_growth(
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
     newton = NewtonSolver(residual_tol=settings.newton_tol, linear_solver=settings.linear_solver)
     eq = StressDrivenGrowth(model, setup.conditions, newton=newton)
-    settings_record = {k: v for k, v in asdict(settings).items() if k != "progress"}
+    # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
+    settings_record = json.loads(
+        json.dumps({k: v for k, v in asdict(settings).items() if k != "progress"})
+    )
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     state = eq.initial_state()
     tau_start, offsets, dt = 0.0, {}, settings.dt_initial
@@ -204,11 +208,13 @@ def run_growth(
         if keeper is not None:
             keeper.write()
     if final is not None:
-        tau_final = float(controller.info.get("t_final", settings.tau_end))
-        store(final, tau_final)
         stop_reason = str(controller.info.get("stop_reason", "tau_end"))
         if stop_reason == "Reached final time":
             stop_reason = "tau_end"
+            tau_final = settings.tau_end
+        else:  # stopped by a monitor at the last accepted step
+            tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
+        store(final, tau_final)
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
