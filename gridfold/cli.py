@@ -1,120 +1,240 @@
-"""The ``gridfold`` command."""
+"""The ``gridfold`` command: run scenes, list and show them, print the closed forms.
+
+``gridfold run [SCENE | NAME] [--out DIR] [--set key=value ...]``, ``gridfold run --resume
+DIR``, ``gridfold scenes``, ``gridfold show NAME``, ``gridfold theory --beta B --gamma-g G``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+# SuperLU and the kernels do not use BLAS threads; idle OpenBLAS threads spinning on both
+# cores slow the sparse solves (measured in benchmarks/README.md). Set before numpy loads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from . import __version__
 
+DEFAULT_SCENE = "default"
+RUNS_FOLDER = "gridfold-runs"
+
+
+def _fail(message: str) -> int:
+    print(f"gridfold: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _scene_name(scene: str) -> str:
+    return Path(scene).stem if scene.endswith(".toml") else scene
+
+
+def _summary(scene, setup, result, theory_prediction) -> dict:
+    from .analysis.folds import measure_folds
+
+    folds = measure_folds(setup.grid, result.positions, setup.cortex_thickness)
+    wavelength = folds.wavelength_spacing
+    h = setup.cortex_thickness
+    return {
+        "gridfold_version": __version__,
+        "scene": scene.to_dict(),
+        "tau_final": result.tau_final,
+        "tau_onset": result.tau_onset,
+        "onset_threshold_over_thickness": 0.1,
+        "wavelength": wavelength,
+        "wavelength_source": "spacing of the two sulci nearest the centre",
+        "wavelength_spacing": folds.wavelength_spacing,
+        "wavelength_fft": folds.wavelength_fft,
+        "wavelength_over_thickness": None if wavelength is None else wavelength / h,
+        "predicted_wavelength_over_thickness": theory_prediction["wavelength_over_thickness"],
+        "n_folds": folds.n_folds,
+        "gyrification_index": folds.gyrification_index,
+        "fold_amplitude": folds.fold_amplitude,
+        "fold_amplitude_over_thickness": folds.fold_amplitude / h,
+        "converged": result.converged,
+        "interrupted": result.interrupted,
+        "stop_reason": result.stop_reason,
+        "n_equilibrium_solves": result.counters.get("equilibrium_solves"),
+        "n_newton_iterations": result.counters.get("newton_iterations"),
+        "n_steps": result.counters.get("steps"),
+        "n_rejected_steps": result.counters.get("rejected"),
+        "dofs": setup.grid.n_nodes * 2,
+        "wall_time_s": result.wall_time_s,
+    }
+
+
+def _write_outputs(scene, setup, out: Path) -> list[Path]:
+    """The optional outputs the scene asks for (ParaView, figures, animation)."""
+    written = []
+    if scene.output.paraview:
+        from .io.paraview import write_paraview
+
+        written.append(write_paraview(out, setup.grid))
+    if scene.output.figures:
+        from .plots import plot_panels, plot_surface_profiles
+
+        written.append(plot_panels(out, setup.grid, path=out / "panels.png"))
+        written.append(plot_surface_profiles(out, setup.grid, out / "surface_profiles.png"))
+    if scene.output.animation:
+        from .plots import animate
+
+        written.append(animate(out, setup.grid, out / "folding.gif"))
+    return written
+
 
 def _run(args: argparse.Namespace) -> int:
-    from .grids import CORTEX, rectangle_grid
-    from .io import write_json_atomic, write_npz_atomic
-    from .mechanics import HyperelasticOperator, Material, NewtonSolver, rectangle_conditions
-    from .mechanics.continuation import grow_cortex_elastic_core
-    from .theory import elastic_wavelength_over_thickness
-    from .verification import confined_layer_stretch, plane_strain_stress
+    from .io import write_json_atomic
+    from .io.atomic import write_text_atomic
+    from .scene import SceneError, load_scene
+    from .scene.build import build_setup
+    from .simulation import run_growth
+    from .theory import predict
 
-    out = Path(args.out)
-    start = time.perf_counter()
-    grid = rectangle_grid(2.0, 1.0, args.cortex_thickness, args.cells_per_thickness, args.grading)
-    material = Material(beta=args.beta, bulk_ratio=args.bulk_ratio)
-    op = HyperelasticOperator(grid, material, rectangle_conditions())
+    try:
+        if args.resume:
+            out = Path(args.resume)
+            if args.scene or args.set:
+                return _fail(
+                    "--resume continues DIR with its own scene.toml: give no SCENE or --set"
+                )
+            if not (out / "scene.toml").exists():
+                return _fail(f"--resume {out}: no scene.toml there (not a gridfold run folder)")
+            scene = load_scene(out / "scene.toml")
+            name = out.name
+        else:
+            name = _scene_name(args.scene or DEFAULT_SCENE)
+            scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
+            out = Path(args.out) if args.out else Path(RUNS_FOLDER) / name
+        setup, settings = build_setup(scene)
+    except SceneError as err:
+        return _fail(str(err))
+    settings.progress = not args.no_progress
+    if not args.resume:
+        write_text_atomic(out / "scene.toml", scene.to_toml())
+    theory_prediction = predict(scene.growth.gamma_g, scene.material.beta)
+    print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
     print(
-        f"gridfold {__version__}: paper's rectangle (L = 2, H = 1, h = {args.cortex_thickness})"
-        f", beta = {args.beta}, kappa/mu = {args.bulk_ratio}, elastic core, "
-        f"{op.n_free} unknowns"
+        f"  {setup.grid.shape[0]} x {setup.grid.shape[1]} cells, {setup.grid.n_nodes * 2} "
+        f"unknowns, tau_end = {settings.tau_end}, stepper {settings.stepper}; "
+        f"outputs in {out}/"
     )
-    surface = grid.surface_nodes
-
-    def progress(step):
-        deflection = step.positions[surface, 1]
-        amplitude = (deflection.max() - deflection.min()) / args.cortex_thickness
-        print(
-            f"  tau = {step.tau:.4f}  dtau = {step.dtau:.4f}  Newton iterations = "
-            f"{step.iterations}  surface relief / h = {amplitude:.2e}",
-            flush=True,
-        )
-
-    result = grow_cortex_elastic_core(
-        op,
-        args.tau_end,
-        args.dtau,
-        solver=NewtonSolver(linear_solver=args.linear_solver),
-        callback=progress,
-    )
-    cortex = grid.cell_material == CORTEX
-    stress = op.stress(result.positions)
-    tau = result.tau
-    stretch = confined_layer_stretch(
-        1 + tau, 1.0, material.beta, material.bulk_ratio * material.beta
-    )
-    exact = plane_strain_stress(
-        1.0, stretch, 1 + tau, 1.0, material.beta, material.bulk_ratio * material.beta
-    )[0]
-    deviation = float(np.max(np.abs(stress["xx"][cortex] - exact)) / abs(exact)) if tau else 0.0
-    summary = {
-        "gridfold_version": __version__,
-        "case": "rectangle, cortex growth (eq 9), elastic core",
-        "beta": material.beta,
-        "bulk_ratio": material.bulk_ratio,
-        "cortex_thickness": args.cortex_thickness,
-        "cells_per_thickness": args.cells_per_thickness,
-        "dofs": op.n_free,
-        "tau_final": tau,
-        "reached_tau_end": result.reached_end,
-        "stop_reason": result.reason,
-        "n_equilibrium_solves": len(result.steps) + result.rejected_steps,
-        "n_newton_iterations": result.newton_iterations,
-        "cortex_sigma_xx": float(stress["xx"][cortex].mean()),
-        "cortex_sigma_xx_exact_flat": float(exact),
-        "cortex_sigma_xx_max_relative_deviation": deviation,
-        "elastic_wavelength_over_thickness_A9": float(
-            elastic_wavelength_over_thickness(material.beta)
-        ),
-        "wall_time_s": time.perf_counter() - start,
-    }
-    write_npz_atomic(
-        out / "state.npz",
-        reference=grid.node_positions,
-        positions=result.positions,
-        growth_r=op.growth_r,
-        growth_t=op.growth_t,
-        **{f"sigma_{k}": v for k, v in stress.items()},
-    )
+    result = run_growth(setup, settings, out, resume=args.resume is not None)
+    summary = _summary(scene, setup, result, theory_prediction)
     write_json_atomic(out / "summary.json", summary)
+    if result.interrupted:
+        print(
+            f"stopped at tau = {result.tau_final:.5g}; continue with: gridfold run --resume {out}"
+        )
+        return 130
+    if not result.converged:
+        print(
+            f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}\n"
+            f"the last good state is in {out / 'checkpoint.npz'}",
+            file=sys.stderr,
+        )
+        return 1
+    written = _write_outputs(scene, setup, out)
+    lam = summary["wavelength_over_thickness"]
     print(
-        f"reached tau = {tau:.4f} ({result.reason}); cortex sigma_xx = "
-        f"{summary['cortex_sigma_xx']:.5f} mu_f, exact flat state {exact:.5f} "
-        f"(max relative deviation {deviation:.1e})"
+        f"reached tau = {result.tau_final:.5g} ({result.stop_reason}); fold amplitude "
+        f"{summary['fold_amplitude_over_thickness']:.3g} h, {summary['n_folds']} folds, "
+        f"lambda/h = {'-' if lam is None else f'{lam:.3g}'} (closed form eq 11: "
+        f"{summary['predicted_wavelength_over_thickness']:.3g}); "
+        f"{summary['n_newton_iterations']} Newton iterations, {result.wall_time_s:.1f} s"
     )
-    print(f"wrote {out / 'summary.json'} and {out / 'state.npz'} ({summary['wall_time_s']:.1f} s)")
-    return 0 if result.reached_end else 1
+    print(
+        f"outputs in {out}/: summary.json, fields.h5, history.json, checkpoint.npz, "
+        f"scene.toml" + "".join(f", {p.name}" for p in written)
+    )
+    return 0
+
+
+def _scenes(args: argparse.Namespace) -> int:
+    from .scene import list_presets
+
+    presets = list_presets()
+    width = max(map(len, presets))
+    for name, description in presets.items():
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from .scene import SceneError, preset_text
+
+    try:
+        print(preset_text(args.name), end="")
+    except SceneError as err:
+        return _fail(str(err))
+    return 0
+
+
+def _theory(args: argparse.Namespace) -> int:
+    from .theory import predict
+
+    if args.plot:
+        from .plots.theory import plot_wavelength_curves
+
+        plot_wavelength_curves(args.plot)
+        print(f"wrote {args.plot}")
+        if args.gamma_g is None:
+            return 0
+    if args.gamma_g is None:
+        return _fail("theory needs --gamma-g (and optionally --beta), or --plot FILE")
+    try:
+        prediction = predict(args.gamma_g, args.beta)
+    except ValueError as err:
+        return _fail(str(err))
+    if args.json:
+        print(json.dumps({"gamma_g": args.gamma_g, "beta": args.beta, **prediction}, indent=2))
+        return 0
+    print(f"Gamma_G = {args.gamma_g:g}, beta = {args.beta:g}")
+    if not prediction["folds"]:
+        print("  no positive root of eq 12: no folding predicted")
+        return 0
+    print(f"  Gamma (largest positive root of eq 12) = {prediction['gamma']:.6g}")
+    print(
+        f"  lambda / h (eq 11)                     = {prediction['wavelength_over_thickness']:.6g}"
+    )
+    print(f"  sigma_cr / mu (A.16)                   = {prediction['critical_stress_over_mu']:.6g}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gridfold", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="gridfold", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--version", action="version", version=f"gridfold {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser(
-        "run",
-        help="grow the cortex of the paper's rectangle on an elastic core (built-in default)",
+
+    run = sub.add_parser("run", help="run a scene (default: the figure 2 row 2 rectangle)")
+    run.add_argument("scene", nargs="?", help="a scene file or a built-in name (gridfold scenes)")
+    run.add_argument("--out", help=f"output folder (default: {RUNS_FOLDER}/NAME)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene value (repeatable), e.g. growth.gamma_g=2.5e-4",
     )
-    run.add_argument("--out", default="gridfold-run", help="output folder")
-    run.add_argument("--tau-end", type=float, default=0.3, help="final scaled time tau")
-    run.add_argument("--dtau", type=float, default=0.02, help="first continuation step")
-    run.add_argument("--beta", type=float, default=1.0, help="mu / mu_f")
-    run.add_argument("--bulk-ratio", type=float, default=100.0, help="kappa / mu")
-    run.add_argument("--cortex-thickness", type=float, default=0.05)
-    run.add_argument("--cells-per-thickness", type=int, default=4)
-    run.add_argument("--grading", type=float, default=1.1)
-    run.add_argument("--linear-solver", default="superlu")
+    run.add_argument("--resume", metavar="DIR", help="continue the stopped run in DIR")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
+
+    scenes = sub.add_parser("scenes", help="list the built-in scenes")
+    scenes.set_defaults(func=_scenes)
+    show = sub.add_parser("show", help="print a built-in scene's TOML")
+    show.add_argument("name")
+    show.set_defaults(func=_show)
+
+    theory = sub.add_parser("theory", help="closed-form wavelength and critical stress")
+    theory.add_argument("--gamma-g", type=float, help="Gamma_G = G0 / R_f")
+    theory.add_argument("--beta", type=float, default=1.0, help="mu / mu_f (default 1)")
+    theory.add_argument("--json", action="store_true", help="print JSON")
+    theory.add_argument("--plot", metavar="FILE", help="draw figure 4a into FILE")
+    theory.set_defaults(func=_theory)
     return parser
 
 

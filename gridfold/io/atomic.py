@@ -38,3 +38,9 @@ def write_json_atomic(path, data, **kwargs) -> Path:
 def write_npz_atomic(path, **arrays) -> Path:
     """Write arrays to a compressed ``.npz`` file atomically."""
     return _atomic(path, lambda handle: np.savez_compressed(handle, **arrays))
+
+
+def write_text_atomic(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    data = text.encode()
+    return _atomic(path, lambda handle: handle.write(data))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -21,6 +22,17 @@ from ..mechanics import Dirichlet, Material, NewtonSolver
 from .monitors import Checkpointer, History, Progress
 
 STEPPERS = ("implicit-growth", "runge-kutta")
+
+
+class _SpuriousTrackerTimeWarning(logging.Filter):
+    """A monitor that stops the run from inside the stepper bypasses the Controller's solver
+    timer, so py-pde then warns that trackers took longer than the solver: drop that line."""
+
+    def filter(self, record):
+        return "Spent more time on handling trackers" not in record.getMessage()
+
+
+logging.getLogger("pde.solvers.controller").addFilter(_SpuriousTrackerTimeWarning())
 
 
 @dataclass
@@ -99,9 +111,11 @@ class RunResult:
     wall_time_s: float
     out_dir: Path
     tau_onset: float | None = None
+    interrupted: bool = False
+    positions: np.ndarray | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
-        data = asdict(self)
+        data = {k: v for k, v in asdict(self).items() if k != "positions"}
         data["out_dir"] = str(self.out_dir)
         return data
 
@@ -207,14 +221,19 @@ def run_growth(
         progress.close()
         if keeper is not None:
             keeper.write()
+    interrupted = False
     if final is not None:
         stop_reason = str(controller.info.get("stop_reason", "tau_end"))
+        last_step = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         if stop_reason == "Reached final time":
-            stop_reason = "tau_end"
-            tau_final = settings.tau_end
-        else:  # stopped by a monitor at the last accepted step
-            tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
-        store(final, tau_final)
+            stop_reason, tau_final = "tau_end", settings.tau_end
+            store(final, tau_final)
+        elif stop_reason == "User interrupted simulation":
+            # the state in the stepper may be mid-step: the checkpoint has the last good one
+            interrupted, tau_final = True, last_step
+        else:  # stopped by a monitor right after an accepted step
+            tau_final = last_step
+            store(final, tau_final)
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
@@ -230,6 +249,8 @@ def run_growth(
         time.perf_counter() - start,
         out_dir,
         history.onset(onset_threshold),
+        interrupted,
+        eq.positions(),
     )
     write_json_atomic(
         out_dir / "history.json", {"gridfold_version": __version__, **result.to_dict()}
