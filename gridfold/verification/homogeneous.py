@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+
 def plane_strain_stress(stretch_x, stretch_y, growth_x, growth_y, mu, kappa) -> np.ndarray:
     """Cauchy stress (sigma_xx, sigma_yy, sigma_zz) of eq 2-3 for F = diag(stretch_x,
     stretch_y, 1) and G = diag(growth_x, growth_y, 1)."""
