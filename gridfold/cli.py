@@ -75,8 +75,13 @@ def _write_outputs(scene, setup, out: Path) -> list[Path]:
     if scene.output.figures:
         from .plots import plot_panels, plot_surface_profiles
 
-        written.append(plot_panels(out, setup.grid, path=out / "panels.png"))
-        written.append(plot_surface_profiles(out, setup.grid, out / "surface_profiles.png"))
+        for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
+            suffix = "" if tau is None else f"_tau{tau:g}"
+            path = out / f"panels{suffix}.png"
+            plot_panels(out, setup.grid, tau=tau, path=path)
+            written.append(path)
+        plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
+        written.append(out / "surface_profiles.png")
     if scene.output.animation:
         from .plots import animate
 

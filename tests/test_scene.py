@@ -129,7 +129,13 @@ def test_preset_loads_validates_and_round_trips(name):
     assert loads_scene(scene.to_toml()) == scene
     assert scene.meta.description == list_presets()[name]
     assert scene.meta.paper_tau is not None and scene.meta.paper_tau > 0
-    assert scene.run.tau_end == scene.meta.paper_tau
+    if scene.geometry.kind == "rectangle":
+        # run on until the folds are well developed, keeping the state at the paper's tau
+        assert scene.run.stop_fold_amplitude == 1.0
+        assert scene.run.tau_end > scene.meta.paper_tau
+        assert scene.meta.paper_tau in scene.run.snapshots
+    else:
+        assert scene.run.tau_end == scene.meta.paper_tau
     assert preset_path(name).is_file()
     assert "[geometry]" in preset_text(name)
 
@@ -363,9 +369,9 @@ BAD = {
     ),
     "zero duration": (_with(("effects", 0, "duration"), 0.0), "effects.0.duration", "0.0", "> 0"),
     "snapshot after end": (
-        _with(("run", "snapshots"), [0.01, 1.0]),
+        _with(("run", "snapshots"), [0.01, 1.5]),
         "run.snapshots.1",
-        "1.0",
+        "1.5",
         "tau_end",
     ),
     "dt_initial > dt_max": (
@@ -542,7 +548,7 @@ def test_override_appends_effect():
             "effects.1.decay=10",
             "meta.description=" + scene.meta.description,
             "meta.paper_tau=0.035",
-            "run.tau_end=0.035",
+            "run.snapshots=[0.035]",
         ],
     )
 

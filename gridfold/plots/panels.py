@@ -1,0 +1,325 @@
+"""Four-panel field plots on the deformed shape, as in figures 2, 5 and 7 of the paper.
+
+Columns: radial growth G_r, tangential growth G_t, radial stress sigma_r (= sigma_rr) and
+tangential stress sigma_t (= sigma_tt), stresses in units of mu_f. Each cell is drawn as its
+deformed quad, so the panels show the folded shape; the cortex is outlined by the free
+surface and the cortex/core interface.
+
+Figures are built with :class:`matplotlib.figure.Figure` on an Agg canvas, never through
+``pyplot``, so nothing is left open in pyplot's figure manager.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from ..grids import MaterialGrid, RectangleMapping
+from ._data import RunFields, closed, cortex_thickness, interface_nodes
+
+PANELS = (
+    ("G_r", r"radial growth $G_r$", r"$G_r$"),
+    ("G_t", r"tangential growth $G_t$", r"$G_t$"),
+    ("sigma_rr", r"radial stress $\sigma_r$", r"$\sigma_r/\mu_f$"),
+    ("sigma_tt", r"tangential stress $\sigma_t$", r"$\sigma_t/\mu_f$"),
+)
+"""(field label, panel title, colour-bar label) of the four columns."""
+
+GROWTH_CMAP = "viridis"
+"""Colour map of the growth ratios."""
+STRESS_CMAP = "RdBu_r"
+"""Diverging colour map of the stresses (red tension, blue compression), centred at 0."""
+
+_PANEL_WIDTH_IN = 3.0
+_DPI = 150
+
+
+@dataclass
+class _Panels:
+    """The artists of a panel figure, kept so an animation can update them in place."""
+
+    figure: Figure
+    axes: list
+    collections: list
+    surface_lines: list
+    interface_lines: list
+    cells: np.ndarray
+    surface: np.ndarray
+    interface: np.ndarray
+
+
+def _is_flat(grid: MaterialGrid) -> bool:
+    return isinstance(grid.mapping, RectangleMapping)
+
+
+def _drawn_cells(grid: MaterialGrid, depth: float | None) -> np.ndarray:
+    """Cells to draw: all on a rectangle (clipped by the axes), else the upper ones."""
+    if depth is None or _is_flat(grid):
+        return np.arange(grid.n_cells)
+    _, r = grid.cell_coordinates
+    top = grid.mapping.radial_nodes[-1]
+    return np.flatnonzero(r >= top - depth * cortex_thickness(grid))
+
+
+def _view(fields: RunFields, grid: MaterialGrid, frames, depth: float | None, cells):
+    """Axis limits ((x0, x1), (y0, y1)) enclosing the shown part of every frame.
+
+    On a rectangle with ``depth`` set, the view is cut horizontally ``depth`` cortex
+    thicknesses below the lowest point of the deformed surface; otherwise it is the
+    bounding box of the drawn cells. A small margin is left above the surface.
+    """
+    h = cortex_thickness(grid)
+    nodes = np.unique(fields.connectivity[cells])
+    lows, highs = [], []
+    for k in frames:
+        x = fields.positions(k)
+        low, high = x[nodes].min(axis=0), x[nodes].max(axis=0)
+        if _is_flat(grid) and depth is not None:
+            low[1] = max(x[grid.surface_nodes, 1].min() - depth * h, low[1])
+        lows.append(low)
+        highs.append(high)
+    low, high = np.min(lows, axis=0), np.max(highs, axis=0)
+    if _is_flat(grid):
+        pad = 0.03 * (high[1] - low[1])
+        return (low[0], high[0]), (low[1], high[1] + pad)
+    pad = 0.03 * (high - low).max()
+    return (low[0] - pad, high[0] + pad), (low[1] - pad, high[1] + pad)
+
+
+def _visible(fields: RunFields, k: int, cells: np.ndarray, ylim) -> np.ndarray:
+    """The drawn cells whose deformed centre lies inside the y range of the view."""
+    centre = fields.positions(k)[fields.connectivity[cells]].mean(axis=1)
+    inside = (centre[:, 1] >= ylim[0]) & (centre[:, 1] <= ylim[1])
+    return cells[inside] if inside.any() else cells
+
+
+def _limits(
+    fields: RunFields, frames, cells_per_frame, stress_limit: float | None
+) -> list[tuple[float, float]]:
+    """Colour limits of the four panels over the visible cells of the given frames."""
+    limits = []
+    for label, _, _ in PANELS:
+        values = np.concatenate(
+            [fields.field(k, label)[c] for k, c in zip(frames, cells_per_frame, strict=True)]
+        )
+        if label.startswith("sigma"):
+            m = float(np.max(np.abs(values))) if stress_limit is None else float(stress_limit)
+            m = m if m > 0 else 1.0
+            limits.append((-m, m))
+        else:
+            lo, hi = float(values.min()), float(values.max())
+            if hi - lo < 1e-12:
+                lo, hi = lo - 0.05, hi + 0.05
+            limits.append((lo, hi))
+    return limits
+
+
+def _auto_figsize(xlim, ylim, dpi: float) -> tuple[float, float]:
+    aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    height = _PANEL_WIDTH_IN * aspect + 1.35
+    height = round(height * dpi) / dpi
+    return 4 * _PANEL_WIDTH_IN + 0.6, height
+
+
+def _build(
+    fields: RunFields,
+    grid: MaterialGrid,
+    k: int,
+    *,
+    cells: np.ndarray,
+    xlim,
+    ylim,
+    limits,
+    figsize,
+    dpi: float,
+    title: str | None,
+    mesh_lines: bool,
+    stress_limit: float | None,
+) -> _Panels:
+    if figsize is None:
+        figsize = _auto_figsize(xlim, ylim, dpi)
+    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(PANELS), sharex=True, sharey=True)
+    x = fields.positions(k)
+    verts = x[fields.connectivity[cells]]
+    surface = closed(grid.surface_nodes, grid.periodic)
+    interface = closed(interface_nodes(grid), grid.periodic)
+    collections, surface_lines, interface_lines = [], [], []
+    for ax, (label, panel_title, bar_label), (lo, hi) in zip(axes, PANELS, limits, strict=True):
+        cmap = STRESS_CMAP if label.startswith("sigma") else GROWTH_CMAP
+        coll = PolyCollection(
+            verts,
+            array=fields.field(k, label)[cells],
+            cmap=cmap,
+            norm=Normalize(lo, hi),
+            edgecolors=(0.2, 0.2, 0.2, 0.25) if mesh_lines else "face",
+            linewidths=0.2,
+            rasterized=True,
+        )
+        ax.add_collection(coll)
+        (line_i,) = ax.plot(*x[interface].T, color="k", lw=0.7)
+        (line_s,) = ax.plot(*x[surface].T, color="k", lw=1.1)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title(panel_title, fontsize=10)
+        ax.set_xlabel(r"$x$")
+        ax.tick_params(labelsize=8)
+        extend = "neither"
+        if label.startswith("sigma") and stress_limit is not None:
+            values = fields.field(k, label)[cells]
+            under, over = bool(values.min() < lo), bool(values.max() > hi)
+            extend = "both" if under and over else "min" if under else "max" if over else extend
+        bar = fig.colorbar(
+            coll, ax=ax, location="bottom", shrink=0.9, aspect=22, pad=0.01, extend=extend
+        )
+        bar.set_label(bar_label, fontsize=9)
+        bar.ax.tick_params(labelsize=8)
+        bar.ax.xaxis.set_major_locator(MaxNLocator(5))
+        collections.append(coll)
+        surface_lines.append(line_s)
+        interface_lines.append(line_i)
+    axes[0].set_ylabel(r"$y$")
+    panels = _Panels(
+        fig, list(axes), collections, surface_lines, interface_lines, cells, surface, interface
+    )
+    _set_title(panels, fields.times[k], title)
+    return panels
+
+
+def _set_title(panels: _Panels, tau: float, title: str | None) -> None:
+    text = rf"$\tau = {tau:.4g}$"
+    if title:
+        text = f"{title}, {text}"
+    panels.figure.suptitle(text, fontsize=11)
+
+
+def _update(panels: _Panels, fields: RunFields, k: int, title: str | None) -> None:
+    x = fields.positions(k)
+    verts = x[fields.connectivity[panels.cells]]
+    for coll, line_s, line_i, (label, _, _) in zip(
+        panels.collections, panels.surface_lines, panels.interface_lines, PANELS, strict=True
+    ):
+        coll.set_verts(verts)
+        coll.set_array(fields.field(k, label)[panels.cells])
+        line_s.set_data(*x[panels.surface].T)
+        line_i.set_data(*x[panels.interface].T)
+    _set_title(panels, fields.times[k], title)
+
+
+def panel_artists(
+    fields: RunFields,
+    grid: MaterialGrid,
+    frames,
+    *,
+    depth: float | None = 10.0,
+    figsize=None,
+    dpi: float = _DPI,
+    title: str | None = None,
+    mesh_lines: bool = False,
+    stress_limit: float | None = None,
+) -> _Panels:
+    """Build the panel figure of ``frames[0]`` with view and colour limits fixed over all
+    ``frames`` (used by :func:`plot_panels` and :func:`gridfold.plots.animate`)."""
+    frames = list(frames)
+    cells = _drawn_cells(grid, depth)
+    xlim, ylim = _view(fields, grid, frames, depth, cells)
+    visible = [_visible(fields, k, cells, ylim) for k in frames]
+    limits = _limits(fields, frames, visible, stress_limit)
+    return _build(
+        fields,
+        grid,
+        frames[0],
+        cells=cells,
+        xlim=xlim,
+        ylim=ylim,
+        limits=limits,
+        figsize=figsize,
+        dpi=dpi,
+        title=title,
+        mesh_lines=mesh_lines,
+        stress_limit=stress_limit,
+    )
+
+
+def plot_panels(
+    run_dir,
+    grid: MaterialGrid,
+    tau: float | None = None,
+    path=None,
+    *,
+    depth: float | None = 10.0,
+    figsize: tuple[float, float] | None = None,
+    dpi: float = _DPI,
+    title: str | None = None,
+    mesh_lines: bool = False,
+    stress_limit: float | None = None,
+) -> Figure:
+    """Plot G_r, G_t, sigma_r and sigma_t on the deformed shape of one snapshot.
+
+    A row of four panels like a row of the paper's figure 2: each cell is drawn as its
+    deformed quad coloured by the field (growth: viridis; stress in units of mu_f: RdBu_r
+    with limits symmetric about 0, red = tension), with a colour bar under each panel, the
+    cortex outlined by the deformed free surface and cortex/core interface, equal aspect
+    and tau in the title.
+
+    Parameters
+    ----------
+    run_dir : str or os.PathLike
+        Run folder containing ``fields.h5``.
+    grid : MaterialGrid
+        The grid of the run (for the surface, the cortex/core interface and h).
+    tau : float, optional
+        Show the snapshot nearest this tau; the last snapshot if None.
+    path : str or os.PathLike, optional
+        Output image (format from the suffix); ``run_dir/panels.png`` if None.
+    depth : float or None
+        Show the upper part only, down to ``depth`` cortex thicknesses below the lowest point
+        of the deformed surface (on a curved grid: the cells within ``depth`` reference
+        cortex thicknesses of the surface); None shows the whole domain.
+    figsize : (float, float), optional
+        Figure size in inches; by default 12.6 in wide with a height fitting the view.
+    dpi : float
+        Resolution of the saved image.
+    title : str, optional
+        Text put before ``tau = ...`` in the figure title (e.g. the parameters of the run).
+    mesh_lines : bool
+        Draw the cell edges faintly.
+    stress_limit : float, optional
+        Colour range ``[-stress_limit, stress_limit]`` (units of mu_f) of both stress panels,
+        e.g. to resolve the core stresses under a much more stressed cortex (out-of-range
+        values saturate, shown by the colour-bar arrows); by default max |sigma| over the
+        shown cells of each panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The saved figure (4 panel axes followed by their 4 colour-bar axes); it is not
+        registered with pyplot, so there is nothing to close.
+    """
+    fields = RunFields.read(run_dir)
+    fields.check_grid(grid)
+    k = fields.index(tau)
+    panels = panel_artists(
+        fields,
+        grid,
+        [k],
+        depth=depth,
+        figsize=figsize,
+        dpi=dpi,
+        title=title,
+        mesh_lines=mesh_lines,
+        stress_limit=stress_limit,
+    )
+    path = Path(run_dir) / "panels.png" if path is None else Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    panels.figure.savefig(path, dpi=dpi)
+    return panels.figure

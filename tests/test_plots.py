@@ -1,0 +1,144 @@
+"""Figures of a run: field panels on the deformed shape, surface profiles, animation."""
+
+import h5py
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+from matplotlib.collections import PolyCollection
+from PIL import Image
+
+from gridfold.grids import rectangle_grid
+from gridfold.growth import BandImperfection, GrowthLaw
+from gridfold.mechanics import Material, rectangle_conditions
+from gridfold.plots import animate, plot_panels, plot_surface_profiles
+from gridfold.simulation import GrowthSetup, RunSettings, run_growth
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """A small folding run with four snapshots (made once for the module)."""
+    grid = rectangle_grid(length=0.8, core_depth=0.5, cortex_thickness=0.05, cells_per_thickness=2)
+    setup = GrowthSetup(
+        grid,
+        Material(1, 100),
+        GrowthLaw(2.5e-5),
+        [BandImperfection()],
+        rectangle_conditions(),
+        0.05,
+    )
+    settings = RunSettings(
+        0.2, snapshots=(0.005, 0.01, 0.02), stop_fold_amplitude=1.0, progress=False
+    )
+    run_dir = tmp_path_factory.mktemp("plot_run")
+    run_growth(setup, settings, run_dir)
+    return run_dir, grid
+
+
+def _h5(run_dir):
+    with h5py.File(run_dir / "fields.h5", "r") as f:
+        return {key: f[key][:] for key in f}
+
+
+def _pixels(path):
+    image = mpimg.imread(path)
+    assert image.size > 0
+    assert np.ptp(image) > 0  # not a blank image
+    return image.shape[:2]
+
+
+def test_panels_png_size_axes_and_colour_bars(run, tmp_path):
+    run_dir, grid = run
+    path = tmp_path / "panels.png"
+    fig = plot_panels(run_dir, grid, path=path, figsize=(12, 3.5), dpi=80)
+    assert path.stat().st_size > 0
+    assert _pixels(path) == (280, 960)
+    assert len(fig.axes) == 8
+    panels = [ax for ax in fig.axes if any(isinstance(c, PolyCollection) for c in ax.collections)]
+    assert len(panels) == 4
+    bars = [c.colorbar for ax in panels for c in ax.collections if isinstance(c, PolyCollection)]
+    assert all(bar is not None for bar in bars)
+    assert {bar.ax for bar in bars} == set(fig.axes) - set(panels)
+    assert f"{_h5(run_dir)['times'][-1]:.4g}" in fig.get_suptitle()  # default: last snapshot
+
+
+def test_panels_pick_nearest_snapshot_on_deformed_shape(run, tmp_path):
+    run_dir, grid = run
+    h5 = _h5(run_dir)
+    k = 1
+    fig = plot_panels(run_dir, grid, tau=h5["times"][k] + 1e-4, path=tmp_path / "p.png")
+    assert f"{h5['times'][k]:.4g}" in fig.get_suptitle()
+    x = h5["node_positions"] + h5["displacement"][k]
+    for ax, c in zip(fig.axes[:4], range(4), strict=True):
+        (coll,) = [art for art in ax.collections if isinstance(art, PolyCollection)]
+        np.testing.assert_allclose(coll.get_array(), h5["data"][k, c].ravel())
+        verts = np.array([p.vertices[:4] for p in coll.get_paths()])
+        np.testing.assert_allclose(verts, x[h5["connectivity"]])
+        # surface and cortex/core interface outlines on the deformed shape
+        ys = sorted(line.get_ydata().max() for line in ax.lines)
+        assert ys[-1] == pytest.approx(x[grid.surface_nodes, 1].max())
+        assert ax.get_aspect() == 1.0
+        if c >= 2:
+            lo, hi = coll.get_clim()
+            assert lo == pytest.approx(-hi)
+            assert coll.get_cmap().name == "RdBu_r"
+        bar_labels = (r"$G_r$", r"$G_t$", r"$\sigma_r/\mu_f$", r"$\sigma_t/\mu_f$")
+        assert coll.colorbar.ax.get_xlabel() == bar_labels[c]
+
+
+def test_panels_zoom_to_upper_part(run, tmp_path):
+    run_dir, grid = run
+    h5 = _h5(run_dir)
+    x = h5["node_positions"] + h5["displacement"][-1]
+    fig = plot_panels(run_dir, grid, path=tmp_path / "zoom.png", depth=3)
+    y0, y1 = fig.axes[0].get_ylim()
+    assert y0 == pytest.approx(x[grid.surface_nodes, 1].min() - 3 * 0.05)
+    assert y1 >= x[grid.surface_nodes, 1].max()
+    full = plot_panels(run_dir, grid, path=tmp_path / "full.png", depth=None)
+    assert full.axes[0].get_ylim()[0] == pytest.approx(x[:, 1].min())
+
+
+def test_surface_profiles_match_h5(run, tmp_path):
+    run_dir, grid = run
+    h5 = _h5(run_dir)
+    path = tmp_path / "profiles.png"
+    fig = plot_surface_profiles(run_dir, grid, path, figsize=(6, 3), dpi=100)
+    assert path.stat().st_size > 0
+    assert _pixels(path) == (300, 600)
+    lines = {line.get_gid(): line for line in fig.axes[0].lines}
+    n = h5["times"].size
+    assert {f"snapshot-{k}" for k in range(n)} <= set(lines)
+    colours = set()
+    for k in range(n):
+        x = h5["node_positions"][grid.surface_nodes] + h5["displacement"][k][grid.surface_nodes]
+        line = lines[f"snapshot-{k}"]
+        np.testing.assert_allclose(line.get_xdata(), x[:, 0])
+        np.testing.assert_allclose(line.get_ydata(), x[:, 1])
+        colours.add(tuple(line.get_color()))
+    assert len(colours) == n  # coloured by tau
+    np.testing.assert_allclose(lines["reference"].get_ydata(), 0.55)
+    assert len(fig.axes) == 2  # profiles + tau colour bar
+
+
+def test_animation_gif(run, tmp_path):
+    run_dir, grid = run
+    path = animate(run_dir, grid, tmp_path / "fields.gif", figsize=(8, 2.5), dpi=50)
+    assert path == tmp_path / "fields.gif"
+    assert path.stat().st_size > 0
+    assert _pixels(path) == (125, 400)
+    with Image.open(path) as image:
+        assert image.n_frames == _h5(run_dir)["times"].size
+
+
+def test_animation_mp4_without_ffmpeg_falls_back_to_gif(run, tmp_path, monkeypatch):
+    run_dir, grid = run
+    monkeypatch.setattr("gridfold.plots.animation.shutil.which", lambda name: None)
+    path = animate(run_dir, grid, tmp_path / "fields.mp4", figsize=(4, 2), dpi=40)
+    assert path.suffix == ".gif"
+    assert _pixels(path) == (80, 160)
+
+
+def test_wrong_grid_is_rejected(run, tmp_path):
+    run_dir, _ = run
+    other = rectangle_grid(length=0.4, core_depth=0.5, cortex_thickness=0.05, cells_per_thickness=2)
+    with pytest.raises(ValueError, match="does not match"):
+        plot_panels(run_dir, other, path=tmp_path / "x.png")
