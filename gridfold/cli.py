@@ -33,8 +33,10 @@ def _scene_name(scene: str) -> str:
 
 def _summary(scene, setup, result, theory_prediction) -> dict:
     from .analysis.folds import measure_folds
+    from .analysis.stress_patterns import stress_pattern
 
     folds = measure_folds(setup.grid, result.positions, setup.cortex_thickness)
+    stress = setup_stress(setup, result)
     wavelength = folds.wavelength_spacing
     h = setup.cortex_thickness
     return {
@@ -49,10 +51,15 @@ def _summary(scene, setup, result, theory_prediction) -> dict:
         "wavelength_fft": folds.wavelength_fft,
         "wavelength_over_thickness": None if wavelength is None else wavelength / h,
         "predicted_wavelength_over_thickness": theory_prediction["wavelength_over_thickness"],
+        "tau_bifurcation": result.tau_bifurcation,
+        "bifurcation_wavelength": result.bifurcation_wavelength,
         "n_folds": folds.n_folds,
         "gyrification_index": folds.gyrification_index,
         "fold_amplitude": folds.fold_amplitude,
         "fold_amplitude_over_thickness": folds.fold_amplitude / h,
+        "stress_pattern": None
+        if stress is None
+        else stress_pattern(setup.grid, result.positions, stress, setup.cortex_thickness),
         "converged": result.converged,
         "interrupted": result.interrupted,
         "stop_reason": result.stop_reason,
@@ -63,6 +70,18 @@ def _summary(scene, setup, result, theory_prediction) -> dict:
         "dofs": setup.grid.n_nodes * 2,
         "wall_time_s": result.wall_time_s,
     }
+
+
+def setup_stress(setup, result) -> dict | None:
+    """Cell stresses of the last stored state (None if nothing was stored)."""
+    import h5py
+
+    path = result.out_dir / "fields.h5"
+    if not path.exists():
+        return None
+    with h5py.File(path) as f:
+        data = f["data"][-1]
+    return {"rr": data[2].ravel(), "tt": data[3].ravel(), "rt": data[4].ravel()}
 
 
 def _write_outputs(scene, setup, out: Path) -> list[Path]:

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from ..grids import MaterialGrid
-from .surface import surface_deflection
+from .surface import surface_coordinate, surface_deflection, surface_length
 
 
 @dataclass
@@ -60,6 +60,17 @@ def _upper_hull_length(points: np.ndarray) -> float:
     return _arc_length(np.array(hull))
 
 
+def dominant_wavelength(grid: MaterialGrid, positions, deflection) -> float | None:
+    """Surface length over the dominant wavenumber of ``deflection`` along the surface
+    (its FFT without the mean, on the surface nodes, which are evenly spaced in X)."""
+    deflection = np.asarray(deflection, dtype=float)
+    if not np.any(deflection - deflection.mean()):
+        return None
+    spectrum = np.abs(np.fft.rfft(deflection - deflection.mean()))
+    k = int(np.argmax(spectrum[1:]) + 1)
+    return surface_length(grid, positions) / k
+
+
 def measure_folds(
     grid: MaterialGrid, positions: np.ndarray, cortex_thickness: float, prominence: float = 0.05
 ) -> FoldMeasures:
@@ -79,11 +90,11 @@ def measure_folds(
     deflection = surface_deflection(grid, positions)
     surface = positions[grid.surface_nodes]
     amplitude = 0.5 * float(np.ptp(deflection))
-    threshold = prominence * cortex_thickness
+    h = cortex_thickness
+    threshold = prominence * h
     gyri, _ = find_peaks(deflection, prominence=threshold)
     sulci, _ = find_peaks(-deflection, prominence=threshold)
-    # position along the surface: deformed x on the rectangle
-    along = surface[:, 0]
+    along = surface_coordinate(grid, positions)
     centre = 0.5 * (along[0] + along[-1])
     spacing = None
     if len(sulci) >= 2:
@@ -94,10 +105,6 @@ def measure_folds(
             spacing = float(abs(along[right[0]] - along[left[0]]))
         else:  # both on one side: the two nearest
             spacing = float(abs(along[order[1]] - along[order[0]]))
-    fft = None
-    if amplitude > 1e-12 * cortex_thickness:
-        spectrum = np.abs(np.fft.rfft(deflection - deflection.mean()))
-        k = int(np.argmax(spectrum[1:]) + 1)
-        fft = float((along[-1] - along[0]) / k)
+    fft = dominant_wavelength(grid, positions, deflection) if amplitude > 1e-12 * h else None
     gyrification = _arc_length(surface) / _upper_hull_length(surface)
     return FoldMeasures(amplitude, spacing, fft, len(gyri), gyrification)

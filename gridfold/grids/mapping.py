@@ -110,6 +110,9 @@ class TensorMapping:
         """Unit vectors (e_r, e_t) at (t, r): e_r normal to the cortical surface, e_t along it."""
         raise NotImplementedError
 
+    is_flat = False
+    """Whether the reference surface is a straight line (the rectangle)."""
+
     def angle(self, t: np.ndarray) -> np.ndarray:
         """The angle theta of eqs 15-16 at tangential coordinate t."""
         return np.asarray(t, dtype=float)
@@ -126,6 +129,8 @@ class RectangleMapping(TensorMapping):
     The angle of eqs 15-16 is theta = 2 pi x / L, so a mode k has k waves across the domain
     (symmetric about x = 0); the band of eq 13 is |x| < half width.
     """
+
+    is_flat = True
 
     def angle(self, t):
         t0, t1 = self.tangential_nodes[0], self.tangential_nodes[-1]

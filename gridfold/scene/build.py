@@ -66,6 +66,7 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         dt_initial=solver.dt_initial,
         dt_max=solver.dt_max,
         checkpoint_every=run.checkpoint_every,
+        stability_every=run.stability_every,
         newton_tol=solver.newton_tol,
         linear_solver=solver.linear_solver,
     )

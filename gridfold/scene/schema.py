@@ -346,6 +346,9 @@ class Run:
         "stop early once the surface relief / h exceeds this", None, gt=0
     )
     checkpoint_every: int = _key("write a restart checkpoint every this many steps", 10, ge=1)
+    stability_every: int = _key(
+        "smallest stiffness eigenvalue at frozen growth every this many steps (0: never)", 0, ge=0
+    )
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis import fold_amplitude
+from ..analysis.stability import mode_wavelength, smallest_eigenpair, zero_crossing
 from ..growth import StepRecord, StressDrivenGrowth
 from ..io.checkpoint import Checkpoint
 
@@ -51,6 +52,37 @@ class History:
         return float(tau[k - 1] + (threshold - a0) / (a1 - a0) * (tau[k] - tau[k - 1]))
 
 
+class Stability:
+    """Every ``every`` accepted steps: the smallest eigenvalue of the tangent at frozen
+    growth and its mode's wavelength (:mod:`gridfold.analysis.stability`)."""
+
+    KEYS = ("tau", "eigenvalue", "mode_wavelength")
+
+    def __init__(self, every: int):
+        self.every = int(every)
+        self.accepted = 0
+        self.rows = {k: [] for k in self.KEYS}
+
+    def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
+        self.accepted += 1
+        if self.every <= 0 or self.accepted % self.every:
+            return None
+        pair = smallest_eigenpair(pde.op, pde.u)
+        wavelength = mode_wavelength(pde.grid, pair.mode)
+        for key, value in zip(self.KEYS, (record.tau, pair.value, wavelength), strict=True):
+            self.rows[key].append(np.nan if value is None else float(value))
+        return None
+
+    def bifurcation(self) -> tuple[float | None, float | None]:
+        """(tau where the eigenvalue crosses zero, the mode's wavelength there), or None."""
+        tau = zero_crossing(self.rows["tau"], self.rows["eigenvalue"])
+        if tau is None:
+            return None, None
+        k = int(np.argmin(np.abs(np.array(self.rows["tau"]) - tau)))
+        wavelength = self.rows["mode_wavelength"][k]
+        return tau, None if np.isnan(wavelength) else wavelength
+
+
 class Checkpointer:
     """Write a checkpoint every ``every`` accepted steps (and on request)."""
 
@@ -62,7 +94,9 @@ class Checkpointer:
         settings: dict,
         every: int = 10,
         offsets: dict | None = None,
+        stability: Stability | None = None,
     ):
+        self.stability = stability
         self.folder = folder
         self.offsets = offsets or {}
         self.solver = solver
@@ -101,6 +135,10 @@ class Checkpointer:
         """Write the last accepted state (if any)."""
         if self.snapshot is not None:
             self.snapshot.history = {k: list(v) for k, v in self.history.rows.items()}
+            if self.stability is not None:
+                self.snapshot.history.update(
+                    {f"stability_{k}": list(v) for k, v in self.stability.rows.items()}
+                )
             self.snapshot.save(self.folder)
 
 

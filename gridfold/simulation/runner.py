@@ -19,7 +19,7 @@ from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
-from .monitors import Checkpointer, History, Progress
+from .monitors import Checkpointer, History, Progress, Stability
 
 STEPPERS = ("implicit-growth", "runge-kutta")
 
@@ -57,6 +57,10 @@ class RunSettings:
         First and largest step.
     checkpoint_every : int
         Accepted steps between checkpoints.
+    stability_every : int
+        Accepted steps between evaluations of the smallest tangent eigenvalue at frozen
+        growth (the bifurcation estimate); 0: never (each costs about one factorisation).
+        Accepted steps between checkpoints.
     newton_tol : float
         Relative residual tolerance of the equilibrium solves.
     linear_solver : str
@@ -73,6 +77,7 @@ class RunSettings:
     dt_initial: float = 1e-3
     dt_max: float = 0.05
     checkpoint_every: int = 10
+    stability_every: int = 0
     newton_tol: float = 1e-9
     linear_solver: str = "superlu"
     progress: bool = True
@@ -112,6 +117,9 @@ class RunResult:
     out_dir: Path
     tau_onset: float | None = None
     interrupted: bool = False
+    tau_bifurcation: float | None = None
+    bifurcation_wavelength: float | None = None
+    stability: dict = field(default_factory=dict)
     positions: np.ndarray | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
@@ -153,6 +161,7 @@ def run_growth(
         json.dumps({k: v for k, v in asdict(settings).items() if k != "progress"})
     )
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
+    stability = Stability(settings.stability_every)
     state = eq.initial_state()
     tau_start, offsets, dt = 0.0, {}, settings.dt_initial
     checkpoint = None
@@ -168,7 +177,14 @@ def run_growth(
         growth = np.exp(checkpoint.log_growth)
         state.data[...] = growth.T.reshape(state.data.shape)
         eq.u, eq.velocity = checkpoint.positions.copy(), checkpoint.velocity.copy()
-        history.rows = {k: list(v) for k, v in checkpoint.history.items()}
+        history.rows = {
+            k: list(v) for k, v in checkpoint.history.items() if not k.startswith("stability_")
+        }
+        stability.rows = {
+            k[len("stability_") :]: list(v)
+            for k, v in checkpoint.history.items()
+            if k.startswith("stability_")
+        } or stability.rows
         writer = SnapshotWriter.resume(out_dir / "fields.h5", setup.grid, tau_start)
     else:
         writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
@@ -189,9 +205,15 @@ def run_growth(
         if checkpoint is not None:
             solver.restore(checkpoint.tau, checkpoint.rate)
         keeper = Checkpointer(
-            out_dir, solver, history, settings_record, settings.checkpoint_every, offsets
+            out_dir,
+            solver,
+            history,
+            settings_record,
+            settings.checkpoint_every,
+            offsets,
+            stability,
         )
-        solver.monitors = [history, keeper, progress]
+        solver.monitors = [history, stability, keeper, progress]
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
@@ -240,17 +262,21 @@ def run_growth(
     counters = keeper.counters() if keeper is not None else dict(eq.counters)
     if keeper is None:
         counters["steps"] = int(solver.info.get("steps", 0))
+    tau_bifurcation, bifurcation_wavelength = stability.bifurcation()
     result = RunResult(
-        tau_final,
-        converged,
-        stop_reason,
-        counters,
-        {k: list(v) for k, v in history.rows.items()},
-        time.perf_counter() - start,
-        out_dir,
-        history.onset(onset_threshold),
-        interrupted,
-        eq.positions(),
+        tau_final=tau_final,
+        converged=converged,
+        stop_reason=stop_reason,
+        counters=counters,
+        history={k: list(v) for k, v in history.rows.items()},
+        wall_time_s=time.perf_counter() - start,
+        out_dir=out_dir,
+        tau_onset=history.onset(onset_threshold),
+        interrupted=interrupted,
+        tau_bifurcation=tau_bifurcation,
+        bifurcation_wavelength=bifurcation_wavelength,
+        stability={k: list(v) for k, v in stability.rows.items()},
+        positions=eq.positions(),
     )
     write_json_atomic(
         out_dir / "history.json", {"gridfold_version": __version__, **result.to_dict()}
