@@ -243,3 +243,35 @@ def test_runs_on_into_large_folds(tmp_path):
     assert "stop_fold_amplitude" in result.stop_reason
     assert result.history["fold_amplitude"][-1] >= 1.0
     assert result.tau_onset is not None and result.tau_onset < result.tau_final
+
+
+@pytest.mark.parametrize("viscosity", [0.0, 1e-3])
+@pytest.mark.parametrize("dtau", [1e-3, 0.5])
+def test_condensed_tangent_matches_finite_differences(viscosity, dtau, rng):
+    """The consistent tangent of the implicit step (local growth update condensed, eq 10,
+    with source and tracked target) against central differences of its residual."""
+    grid = _small_grid()
+    model = GrowthModel(
+        grid,
+        Material(beta=2.0, bulk_ratio=50.0),
+        GrowthLaw(2.5e-3, target_radial=0.01),
+        [BandImperfection(half_width=0.1), TargetStressTracking()],
+    )
+    op = HyperelasticOperator(grid, model.material, rectangle_conditions())
+    step = ImplicitGrowthStep(op, model, viscosity, length=h)
+    u0 = op.free_vector(grid.node_positions)
+    step.prepare(0.05 * rng.random((grid.n_cells, 2)), 0.005, dtau, u0)
+    u = u0 + 2e-3 * rng.standard_normal(u0.shape)
+    _, residual, tangent = step.linearize(u)
+    tangent = tangent.toarray()
+    assert np.all(np.isfinite(residual))
+    eps = 1e-7
+    for _ in range(3):
+        direction = rng.standard_normal(u.shape)
+        fd = (
+            step.energy_residual(u + eps * direction)[1]
+            - step.energy_residual(u - eps * direction)[1]
+        ) / (2 * eps)
+        exact = tangent @ direction
+        # local updates are converged to 1e-12, so differences resolve ~1e-7 relative
+        assert np.linalg.norm(fd - exact) <= 1e-6 * np.linalg.norm(exact)

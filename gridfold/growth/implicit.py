@@ -27,13 +27,39 @@ class ImplicitGrowthStep:
         The mechanics of the grid; its ``growth_r``/``growth_t`` are overwritten.
     model : GrowthModel
         Growth law and effects.
+    viscosity : float
+        Optional regularisation (0: off): a viscous drag on the nodes,
+        ``viscosity * mu_max * A_node / length**2 * (x - x_n) / dtau``, i.e. displacements
+        of the scale ``length`` relax on the time scale ``viscosity`` (in tau). It makes a
+        step well posed where the quasi-static equilibrium has a limit point (an elastic
+        snap into a fold or crease), at the price of resolving that snap in time; it changes
+        nothing in the limit viscosity -> 0. A scene chooses it explicitly.
+    length : float
+        The length of the viscous regularisation (the cortex thickness).
     """
 
     symmetric = False
 
-    def __init__(self, op: HyperelasticOperator, model: GrowthModel):
+    def __init__(
+        self,
+        op: HyperelasticOperator,
+        model: GrowthModel,
+        viscosity: float = 0.0,
+        length: float = 1.0,
+    ):
         self.op = op
         self.model = model
+        self.viscosity = float(viscosity)
+        if self.viscosity < 0:
+            msg = f"viscosity must be >= 0, got {viscosity!r}"
+            raise ValueError(msg)
+        if self.viscosity:
+            # lumped node areas (a quarter of each cell's reference volume), free dofs only
+            area = np.zeros(op.grid.n_nodes)
+            np.add.at(area, op.grid.connectivity.ravel(), np.repeat(op.geometry.volume / 4, 4))
+            per_dof = np.repeat(area, 2)[op.dofs.free_mask]
+            self._drag = self.viscosity * op.shear_modulus.max() * per_dof / length**2
+            self._diagonal = op.pattern.diagonal_positions
         self.growing = model.growing.astype(np.bool_)
         self.status = np.zeros(op.grid.n_cells, dtype=np.int64)
         self._cells = np.arange(op.grid.n_cells)
@@ -50,9 +76,19 @@ class ImplicitGrowthStep:
     def min_cell_size(self) -> float:
         return self.op.min_cell_size
 
-    def prepare(self, log_growth_start: np.ndarray, tau_next: float, dtau: float) -> None:
-        """Set up the step from log G at tau_n (n_cells, 2) to tau_next = tau_n + dtau."""
+    def prepare(
+        self,
+        log_growth_start: np.ndarray,
+        tau_next: float,
+        dtau: float,
+        u_start: np.ndarray | None = None,
+    ) -> None:
+        """Set up the step from log G at tau_n (n_cells, 2) to tau_next = tau_n + dtau;
+        ``u_start`` (the positions at tau_n) is needed with a viscosity."""
         model = self.model
+        if self.viscosity and u_start is None:
+            raise ValueError("a viscous step needs the positions at the start of the step")
+        self.u_start = None if u_start is None else np.array(u_start, dtype=float)
         self.g_start = np.ascontiguousarray(log_growth_start, dtype=float)
         self.g_local = self.g_start.copy()
         self.dtau = dtau
@@ -109,6 +145,11 @@ class ImplicitGrowthStep:
         )
         if np.any(self.status != kernels.OK):
             residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
+        if self.viscosity:
+            drag = self._drag / self.dtau
+            residual += drag * (u - self.u_start)
+            if want_hess:
+                op._data[self._diagonal] += drag
         return residual
 
     def energy_residual(self, u):

@@ -61,6 +61,8 @@ class ImplicitGrowthSolver(SolverBase):
         dt_max: float = 0.05,
         dt_min: float = 1e-9,
         monitors: Sequence[Callable] = (),
+        viscosity: float = 0.0,
+        viscous_length: float = 1.0,
     ):
         super().__init__(pde, backend=backend)
         if not tolerance > 0:
@@ -70,6 +72,8 @@ class ImplicitGrowthSolver(SolverBase):
         self.dt_max = dt_max
         self.dt_min = dt_min
         self.monitors = list(monitors)
+        self.viscosity = viscosity
+        self.viscous_length = viscous_length
         self._rate = None  # d log G / dtau at the end of the last step, and its tau
         self.last_accepted = None  # (tau, log G, d log G / dtau) of the last accepted step
 
@@ -78,11 +82,26 @@ class ImplicitGrowthSolver(SolverBase):
         resumed run takes the same steps as an uninterrupted one."""
         self._rate = (float(tau), np.asarray(rate, dtype=float))
 
+    def _equilibrium(self, problem, pde, h):
+        """Newton from the linear extrapolation of the last step, or, if that fails (the
+        extrapolation of a step cut very short can invert cells), from the last state."""
+        try:
+            return pde.newton.solve(problem, pde.u + h * pde.velocity)
+        except ConvergenceError as first:
+            if not np.any(pde.velocity):
+                raise
+            try:
+                u_new, report = pde.newton.solve(problem, pde.u)
+            except ConvergenceError:
+                raise first from None
+            report.iterations += first.report.iterations
+            return u_new, report
+
     def make_stepper(self, state, dt=None):
         self._select_backend(state)
         pde = self.pde
         model = pde.model
-        problem = ImplicitGrowthStep(pde.op, model)
+        problem = ImplicitGrowthStep(pde.op, model, self.viscosity, self.viscous_length)
         growing = model.growing
         breakpoints = np.array(model.breakpoints())
         # info["dt"] stays None: the Controller then fires trackers exactly on their times
@@ -115,10 +134,10 @@ class ImplicitGrowthSolver(SolverBase):
                 ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + h)]
                 if ahead.size:
                     h = ahead[0] - t
-                problem.prepare(g, t + h, h)
+                problem.prepare(g, t + h, h, pde.u)
                 self.info["equilibrium_solves"] += 1
                 try:
-                    u_new, report = pde.newton.solve(problem, pde.u + h * pde.velocity)
+                    u_new, report = self._equilibrium(problem, pde, h)
                 except ConvergenceError as err:
                     self.info["rejected"] += 1
                     self.info["newton_iterations"] += err.report.iterations

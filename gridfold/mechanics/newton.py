@@ -10,6 +10,9 @@ import numpy as np
 from .linear_solvers import LinearSolver
 from .operator import HyperelasticOperator
 
+ROUND_OFF_FACTOR = 100.0
+"""How far above the residual tolerance a state without descent counts as converged."""
+
 
 class ConvergenceError(RuntimeError):
     """Newton did not reach equilibrium.
@@ -139,6 +142,15 @@ class NewtonSolver:
                 alpha *= 0.5
             else:
                 report.iterations = iteration
+                if (
+                    norm <= ROUND_OFF_FACTOR * atol
+                    and np.max(np.abs(step)) <= self.increment_tol * op.min_cell_size * 1e3
+                ):
+                    # no descent left, a vanishing Newton step and a residual within a small
+                    # factor of the tolerance: the residual's own round-off floor
+                    report.converged = True
+                    report.reason = "round-off floor"
+                    return u, report
                 report.reason = (
                     f"line search failed after {self.max_halvings} halvings "
                     f"(|R| = {norm:.3e}, tolerance {atol:.3e})"

@@ -25,6 +25,15 @@ class CsrPattern:
     cell_positions: np.ndarray
 
     @property
+    def diagonal_positions(self) -> np.ndarray:
+        """Position of each row's diagonal entry in the CSR data array."""
+        rows = np.repeat(np.arange(self.n_rows), np.diff(self.indptr))
+        positions = np.flatnonzero(self.indices == rows)
+        if len(positions) != self.n_rows:
+            raise ValueError("the pattern lacks a diagonal entry")
+        return positions
+
+    @property
     def nnz(self) -> int:
         return len(self.indices)
 

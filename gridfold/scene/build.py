@@ -68,6 +68,7 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         checkpoint_every=run.checkpoint_every,
         stability_every=run.stability_every,
         newton_tol=solver.newton_tol,
+        viscosity=solver.viscosity,
         linear_solver=solver.linear_solver,
     )
     return setup, settings

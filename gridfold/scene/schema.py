@@ -330,6 +330,12 @@ class Solver:
     dt_initial: float = _key("first step in τ", 1e-3, gt=0)
     dt_max: float = _key("largest step in τ", 0.05, gt=0)
     newton_tol: float = _key("Newton tolerance of the equilibrium solve", 1e-9, gt=0)
+    viscosity: float = _key(
+        "viscous regularisation of snaps (0: none): relaxation time in τ of displacements of "
+        "the size of the cortex thickness",
+        0.0,
+        ge=0,
+    )
     linear_solver: Literal["superlu", "pardiso"] = _key("sparse direct solver", "superlu")
 
 

@@ -61,6 +61,9 @@ class RunSettings:
         Accepted steps between evaluations of the smallest tangent eigenvalue at frozen
         growth (the bifurcation estimate); 0: never (each costs about one factorisation).
         Accepted steps between checkpoints.
+    viscosity : float
+        Viscous regularisation of the implicit steps (0: none; see
+        :class:`~gridfold.growth.implicit.ImplicitGrowthStep`), in tau per cortex thickness.
     newton_tol : float
         Relative residual tolerance of the equilibrium solves.
     linear_solver : str
@@ -78,6 +81,7 @@ class RunSettings:
     dt_max: float = 0.05
     checkpoint_every: int = 10
     stability_every: int = 0
+    viscosity: float = 0.0
     newton_tol: float = 1e-9
     linear_solver: str = "superlu"
     progress: bool = True
@@ -201,7 +205,13 @@ def run_growth(
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
     converged, error = True, ""
     if settings.stepper == "implicit-growth":
-        solver = ImplicitGrowthSolver(eq, tolerance=settings.tolerance, dt_max=settings.dt_max)
+        solver = ImplicitGrowthSolver(
+            eq,
+            tolerance=settings.tolerance,
+            dt_max=settings.dt_max,
+            viscosity=settings.viscosity,
+            viscous_length=setup.cortex_thickness,
+        )
         if checkpoint is not None:
             solver.restore(checkpoint.tau, checkpoint.rate)
         keeper = Checkpointer(
