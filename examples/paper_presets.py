@@ -30,26 +30,47 @@ rows = []
 for name in names:
     out = Path(args.out) / name
     overrides = [item for value in args.set for item in ("--set", value)]
-    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out),
-               "--no-progress", *overrides]
+    command = [
+        sys.executable,
+        "-m",
+        "gridfold.cli",
+        "run",
+        name,
+        "--out",
+        str(out),
+        "--no-progress",
+        *overrides,
+    ]
     print("$", " ".join(command[2:]), flush=True)
-    subprocess.run(command, check=True)
+    done = subprocess.run(command)
     summary = json.loads((out / "summary.json").read_text())
+    if done.returncode != 0:
+        print(f"{name}: stopped early: {summary['stop_reason']}", flush=True)
     history = json.loads((out / "history.json").read_text())["history"]
-    tau_one = next((t for t, a in zip(history["tau"], history["fold_amplitude"], strict=True)
-                    if a >= 1.0), None)
+    tau_one = next(
+        (t for t, a in zip(history["tau"], history["fold_amplitude"], strict=True) if a >= 1.0),
+        None,
+    )
     scene = summary["scene"]
-    rows.append({
-        "preset": name, "gamma_g": scene["growth"]["gamma_g"],
-        "h": scene["geometry"]["cortex_thickness"], "paper_tau": scene["meta"]["paper_tau"],
-        "tau_onset": summary["tau_onset"], "tau_1h": tau_one,
-        "lambda_h": summary["wavelength_over_thickness"],
-        "lambda_h_fft": None if summary["wavelength_fft"] is None
-        else summary["wavelength_fft"] / scene["geometry"]["cortex_thickness"],
-        "predicted": summary["predicted_wavelength_over_thickness"],
-        "newton": summary["n_newton_iterations"], "wall": summary["wall_time_s"],
-        "cells": scene["grid"]["cells_per_thickness"],
-    })
+    rows.append(
+        {
+            "preset": name,
+            "gamma_g": scene["growth"]["gamma_g"],
+            "h": scene["geometry"]["cortex_thickness"],
+            "paper_tau": scene["meta"]["paper_tau"],
+            "tau_onset": summary["tau_onset"],
+            "tau_1h": tau_one,
+            "lambda_h": summary["wavelength_over_thickness"],
+            "lambda_h_fft": None
+            if summary["wavelength_fft"] is None
+            else summary["wavelength_fft"] / scene["geometry"]["cortex_thickness"],
+            "predicted": summary["predicted_wavelength_over_thickness"],
+            "newton": summary["n_newton_iterations"],
+            "wall": summary["wall_time_s"],
+            "cells": scene["grid"]["cells_per_thickness"],
+            "stop": "" if summary["converged"] else f" (stopped: {summary['stop_reason'][:60]})",
+        }
+    )
 
 
 def fmt(value, spec=".3g"):
@@ -66,7 +87,7 @@ for r in rows:
         f"| {r['preset']} | {r['gamma_g']:.1e} | {r['h']:g} | {r['paper_tau']:g} | "
         f"{fmt(r['tau_onset'], '.4f')} | {fmt(r['tau_1h'], '.4f')} | {fmt(r['lambda_h'])} | "
         f"{fmt(r['lambda_h_fft'])} | {fmt(r['predicted'])} | {r['newton']} | "
-        f"{r['wall']:.1f} | {r['cells']} |"
+        f"{r['wall']:.1f} | {r['cells']} |{r['stop']}"
     )
 table = "\n".join(lines)
 print(table)
@@ -75,6 +96,9 @@ if args.table:
     text = path.read_text() if path.exists() else ""
     start, end = "<!-- presets-table -->", "<!-- /presets-table -->"
     block = f"{start}\n{table}\n{end}"
-    text = (text.split(start)[0] + block + text.split(end)[1]) if start in text else (
-        text + "\n" + block + "\n")
+    text = (
+        (text.split(start)[0] + block + text.split(end)[1])
+        if start in text
+        else (text + "\n" + block + "\n")
+    )
     path.write_text(text)

@@ -9,6 +9,7 @@ because the finite-difference tests of the tangent compare to 1e-6 and must not 
 """
 
 import os
+import types
 
 import numba
 
@@ -39,3 +40,17 @@ def jit(func=None, *, parallel: bool = False, **kwargs):
     options = {**JIT_SETTINGS, **kwargs, "parallel": parallel}
     decorator = numba.njit(**options)
     return decorator if func is None else decorator(func)
+
+
+def renamed(func, name: str):
+    """A copy of ``func`` under another name.
+
+    Numba's disk cache is keyed by the qualified name, so the serial and the parallel
+    compilation of one Python function must be made from differently named copies, or one
+    would load the other's cached machine code.
+    """
+    copy = types.FunctionType(
+        func.__code__, func.__globals__, name, func.__defaults__, func.__closure__
+    )
+    copy.__qualname__ = name
+    return copy

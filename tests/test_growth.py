@@ -275,3 +275,20 @@ def test_condensed_tangent_matches_finite_differences(viscosity, dtau, rng):
         exact = tangent @ direction
         # local updates are converged to 1e-12, so differences resolve ~1e-7 relative
         assert np.linalg.norm(fd - exact) <= 1e-6 * np.linalg.norm(exact)
+
+
+def test_parallel_growth_step_equals_serial(rng):
+    grid = _small_grid()
+    model = GrowthModel(grid, Material(), GrowthLaw(2.5e-3), [BandImperfection(half_width=0.1)])
+    results = []
+    for parallel in (False, True):
+        op = HyperelasticOperator(grid, model.material, rectangle_conditions(), parallel=parallel)
+        step = ImplicitGrowthStep(op, model)
+        u0 = op.free_vector(grid.node_positions)
+        step.prepare(np.zeros((grid.n_cells, 2)), 0.005, 1e-3, u0)
+        u = u0 + 1e-3 * np.random.default_rng(1).standard_normal(u0.shape)
+        _, residual, tangent = step.linearize(u)
+        results.append((residual.copy(), tangent.toarray(), step.log_growth.copy()))
+    for serial, threaded in zip(*results, strict=True):
+        # colours change only the order of the sums into each dof: round-off differences
+        np.testing.assert_allclose(threaded, serial, rtol=1e-12, atol=1e-15)

@@ -42,6 +42,15 @@ class FoldMeasures:
         return asdict(self)
 
 
+def _peaks(values: np.ndarray, prominence: float, periodic: bool) -> np.ndarray:
+    """Indices of the maxima standing out by ``prominence`` (wrapping around if periodic)."""
+    if not periodic:
+        return find_peaks(values, prominence=prominence)[0]
+    n = len(values)
+    peaks = find_peaks(np.tile(values, 3), prominence=prominence)[0]
+    return np.unique(peaks[(peaks >= n) & (peaks < 2 * n)] - n)
+
+
 def _arc_length(points: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
@@ -92,8 +101,8 @@ def measure_folds(
     amplitude = 0.5 * float(np.ptp(deflection))
     h = cortex_thickness
     threshold = prominence * h
-    gyri, _ = find_peaks(deflection, prominence=threshold)
-    sulci, _ = find_peaks(-deflection, prominence=threshold)
+    gyri = _peaks(deflection, threshold, grid.periodic)
+    sulci = _peaks(-deflection, threshold, grid.periodic)
     along = surface_coordinate(grid, positions)
     centre = 0.5 * (along[0] + along[-1])
     spacing = None

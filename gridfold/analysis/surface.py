@@ -6,12 +6,18 @@ import numpy as np
 
 from ..grids import MaterialGrid
 
+GLOBAL_MODES = 2
+"""Angular modes up to this order are the global shape of a curved body, not folds."""
+
 
 def surface_deflection(grid: MaterialGrid, positions: np.ndarray) -> np.ndarray:
-    """Outward displacement of the surface nodes, minus its mean, in surface order.
+    """Outward displacement of the surface nodes, without the global change of shape.
 
-    Outward is the reference e_r at the surface (vertical on the rectangle). The mean is the
-    uniform thickening of the flat state, not a fold.
+    Outward is the reference e_r at each surface node (vertical on the rectangle). What is
+    removed is not folding: on the rectangle the mean (uniform thickening of the flat state);
+    on curved grids the angular modes n <= 2 (the ellipse's or ellipsoid's change of overall
+    shape, which dominates the raw displacement): the Fourier modes 0-2 of a periodic
+    surface, the least-squares fit of 1, cos theta, cos 2 theta on a meridian.
     """
     nodes = grid.surface_nodes
     displacement = positions[nodes] - grid.node_positions[nodes]
@@ -19,7 +25,16 @@ def surface_deflection(grid: MaterialGrid, positions: np.ndarray) -> np.ndarray:
     r = np.full(len(nodes), grid.mapping.radial_nodes[-1])
     e_r, _ = grid.mapping.frame(t, r)
     outward = np.einsum("ni,ni->n", displacement, e_r)
-    return outward - outward.mean()
+    if grid.mapping.is_flat:
+        return outward - outward.mean()
+    if grid.periodic:
+        spectrum = np.fft.rfft(outward)
+        spectrum[: GLOBAL_MODES + 1] = 0.0
+        return np.fft.irfft(spectrum, n=len(outward))
+    theta = grid.mapping.angle(t)
+    basis = np.cos(np.outer(theta, np.arange(GLOBAL_MODES + 1)))
+    coefficients, *_ = np.linalg.lstsq(basis, outward, rcond=None)
+    return outward - basis @ coefficients
 
 
 def fold_amplitude(grid: MaterialGrid, positions: np.ndarray) -> float:

@@ -112,8 +112,7 @@ class ImplicitGrowthStep:
             op._data[:] = 0.0
         geo = op.geometry
         self.status[:] = kernels.OK
-        kernels.assemble_step_serial(
-            self._cells,
+        args = (
             x,
             op.grid.connectivity,
             geo.shape_gradients,
@@ -143,6 +142,11 @@ class ImplicitGrowthStep:
             op._data,
             self.status,
         )
+        if op.parallel:  # cells of one colour share no node: a race-free scatter
+            for cells in op._colours:
+                kernels.assemble_step_parallel(cells, *args)
+        else:
+            kernels.assemble_step_serial(self._cells, *args)
         if np.any(self.status != kernels.OK):
             residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
         if self.viscosity:

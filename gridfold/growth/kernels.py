@@ -17,7 +17,7 @@ by stress (the cortex, or every cell of an elastic core) keep their prescribed G
 import numpy as np
 from numba import prange
 
-from .._jit import jit
+from .._jit import jit, renamed
 from ..mechanics.growth_kernels import (
     cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
@@ -230,4 +230,5 @@ def _assemble_step(
                         data[pos] += hess[r, c]
 
 
-assemble_step_serial = jit(_assemble_step)
+assemble_step_serial = jit(renamed(_assemble_step, "assemble_step_serial"))
+assemble_step_parallel = jit(renamed(_assemble_step, "assemble_step_parallel"), parallel=True)

@@ -22,12 +22,10 @@ whose derivatives in (s, J, J0) are closed forms; the chain rule through the lin
 ``f_q = B_q x_e`` (f = F11, F12, F21, F22, F33) gives the cell's gradient and Hessian.
 """
 
-import types
-
 import numpy as np
 from numba import prange
 
-from .._jit import jit
+from .._jit import jit, renamed
 
 N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
 CENTRE = 4
@@ -306,18 +304,8 @@ def _assemble(
     return energy
 
 
-def _renamed(func, name):
-    """A copy of ``func`` under another name: Numba's disk cache is keyed by the qualified
-    name, so the serial and parallel compilations of one function must not share it."""
-    copy = types.FunctionType(
-        func.__code__, func.__globals__, name, func.__defaults__, func.__closure__
-    )
-    copy.__qualname__ = name
-    return copy
-
-
-assemble_serial = jit(_renamed(_assemble, "assemble_serial"))
-assemble_parallel = jit(_renamed(_assemble, "assemble_parallel"), parallel=True)
+assemble_serial = jit(renamed(_assemble, "assemble_serial"))
+assemble_parallel = jit(renamed(_assemble, "assemble_parallel"), parallel=True)
 
 
 @jit

@@ -6,11 +6,17 @@ import dataclasses
 
 from .. import growth
 from ..grids import rectangle_grid
+from ..grids.curved import ellipse_grid, ellipsoid_grid
 from ..mechanics import Material, rectangle_conditions
+from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
 from .schema import Scene, SceneError
 
-BUILT_KINDS = ("rectangle",)
+BUILT_KINDS = ("rectangle", "ellipse", "ellipsoid")
+_CURVED = {
+    "ellipse": (ellipse_grid, ellipse_conditions),
+    "ellipsoid": (ellipsoid_grid, ellipsoid_conditions),
+}
 
 
 def build_effects(scene: Scene) -> list[growth.Effect]:
@@ -25,27 +31,41 @@ def build_effects(scene: Scene) -> list[growth.Effect]:
 def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
     """Grid, materials, growth law, effects, boundary conditions and run settings.
 
+    The rectangle has its bottom fixed and u_x = 0 on the sides; the ellipse and the
+    ellipsoid a traction-free inner cavity (r = inner_radius) with rigid motion removed by
+    statically determinate point supports (:mod:`gridfold.mechanics.supports`).
+
     Raises
     ------
     SceneError
-        For a geometry kind that is not built yet (the curved brains of figures 6-11).
+        For a geometry kind that is not built.
     """
     geo = scene.geometry
     if geo.kind not in BUILT_KINDS:
-        msg = (
-            f"geometry.kind = {geo.kind!r} is not built yet in this version of gridfold "
-            f"(built: {', '.join(BUILT_KINDS)}); the scene is valid and will run once the "
-            f"curved domains are implemented"
-        )
+        msg = f"geometry.kind = {geo.kind!r} is not built (built: {', '.join(BUILT_KINDS)})"
         raise SceneError(msg, "geometry.kind", geo.kind)
-    grid = rectangle_grid(
-        geo.length,
-        geo.core_depth,
-        geo.cortex_thickness,
-        scene.grid.cells_per_thickness,
-        scene.grid.grading,
-        scene.grid.aspect_ratio,
-    )
+    if geo.kind == "rectangle":
+        grid = rectangle_grid(
+            geo.length,
+            geo.core_depth,
+            geo.cortex_thickness,
+            scene.grid.cells_per_thickness,
+            scene.grid.grading,
+            scene.grid.aspect_ratio,
+        )
+        conditions = rectangle_conditions()
+    else:
+        build, supports = _CURVED[geo.kind]
+        grid = build(
+            a=geo.a,
+            b=geo.b,
+            cortex_thickness=geo.cortex_thickness,
+            cells_per_thickness=scene.grid.cells_per_thickness,
+            grading=scene.grid.grading,
+            aspect_ratio=scene.grid.aspect_ratio,
+            inner_radius=geo.inner_radius,
+        )
+        conditions = supports(grid)
     material = Material(beta=scene.material.beta, bulk_ratio=scene.material.bulk_ratio)
     law = growth.GrowthLaw(
         scene.growth.gamma_g,
@@ -53,9 +73,7 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         target_radial=scene.growth.target_radial,
         target_tangential=scene.growth.target_tangential,
     )
-    setup = GrowthSetup(
-        grid, material, law, build_effects(scene), rectangle_conditions(), geo.cortex_thickness
-    )
+    setup = GrowthSetup(grid, material, law, build_effects(scene), conditions, geo.cortex_thickness)
     solver, run = scene.solver, scene.run
     settings = RunSettings(
         tau_end=run.tau_end,

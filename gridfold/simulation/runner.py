@@ -68,6 +68,8 @@ class RunSettings:
         Relative residual tolerance of the equilibrium solves.
     linear_solver : str
         Sparse direct solver.
+    parallel : bool
+        Assemble on all cores (cell colouring: the same numbers as serial).
     progress : bool
         Show a progress bar.
     """
@@ -82,6 +84,7 @@ class RunSettings:
     checkpoint_every: int = 10
     stability_every: int = 0
     viscosity: float = 0.0
+    parallel: bool = True
     newton_tol: float = 1e-9
     linear_solver: str = "superlu"
     progress: bool = True
@@ -159,10 +162,10 @@ def run_growth(
     start = time.perf_counter()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
     newton = NewtonSolver(residual_tol=settings.newton_tol, linear_solver=settings.linear_solver)
-    eq = StressDrivenGrowth(model, setup.conditions, newton=newton)
+    eq = StressDrivenGrowth(model, setup.conditions, newton=newton, parallel=settings.parallel)
     # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
     settings_record = json.loads(
-        json.dumps({k: v for k, v in asdict(settings).items() if k != "progress"})
+        json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
     )
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     stability = Stability(settings.stability_every)
