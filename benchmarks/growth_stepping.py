@@ -194,6 +194,7 @@ def run_case(gamma_g, route, args, out_root: Path) -> dict:
         stepper=route,
         tolerance=args.tolerance,
         newton_tol=args.newton_tol,
+        viscosity=args.viscosity if route == "implicit-growth" else 0.0,
         progress=False,
         # the explicit step is bounded by Gamma_G: do not start it 1/Gamma_G times too large
         dt_initial=min(1e-3, 0.1 * gamma_g) if route == "runge-kutta" else 1e-3,
@@ -352,6 +353,12 @@ def main(argv=None) -> None:
     )
     parser.add_argument("--tolerance", type=float, default=1e-3)
     parser.add_argument("--newton-tol", type=float, default=1e-9)
+    parser.add_argument(
+        "--viscosity",
+        type=float,
+        default=1e-5,
+        help="viscous regularisation of the implicit route (the presets' 1e-5; 0: plain)",
+    )
     parser.add_argument("--json", type=Path, help="write every number to this file")
     parser.add_argument("--out-dir", type=Path, help="keep the runs' outputs here")
     args = parser.parse_args(argv)
@@ -381,7 +388,8 @@ def main(argv=None) -> None:
     print(
         f"rectangle L=2 H=1 h=0.05, cells_per_thickness {args.cells_per_thickness} "
         f"({grid.n_cells} cells), beta 1, kappa/mu 100, tolerance {args.tolerance:g}, "
-        f"newton_tol {args.newton_tol:g}, tau_end {args.tau_end:g}, "
+        f"newton_tol {args.newton_tol:g}, viscosity {args.viscosity:g}, "
+        f"tau_end {args.tau_end:g}, "
         f"runge-kutta budget {args.max_solves} solves"
     )
     print(table(rows))
