@@ -1,0 +1,61 @@
+"""From scenes to simulations: every preset builds; absent effects are never constructed."""
+
+import numpy as np
+import pytest
+
+from gridfold import growth
+from gridfold.growth import ImplicitGrowthStep
+from gridfold.mechanics import HyperelasticOperator
+from gridfold.scene import Scene, list_presets, load_scene
+from gridfold.scene.build import build_effects, build_setup
+
+
+@pytest.mark.parametrize("name", list(list_presets()))
+def test_every_preset_builds(name):
+    scene = load_scene(name)
+    setup, settings = build_setup(scene)
+    assert setup.grid.n_cells > 0
+    assert settings.tau_end == scene.run.tau_end
+    assert [e.type for e in setup.effects] == [e.name for e in scene.effects]
+
+
+def test_scene_and_growth_effect_defaults_agree():
+    """The scene schema and the growth effects carry the paper's defaults in two places;
+    they must not drift apart."""
+    import dataclasses
+
+    from gridfold.scene import EFFECTS
+
+    for name, scene_cls in EFFECTS.items():
+        growth_cls = growth.Effect.registry[name]
+        for f in dataclasses.fields(scene_cls):
+            assert getattr(growth_cls, f.name) == f.default, (name, f.name)
+
+
+@pytest.mark.parametrize(
+    "absent", ["band_imperfection", "target_stress_tracking", "harmonic_perturbation"]
+)
+def test_an_absent_effect_is_never_constructed(absent, monkeypatch):
+    """Constructing the effect raises; building and stepping a scene without it works, and
+    the step gets empty arrays for the hooks nobody asked for."""
+    cls = growth.Effect.registry[absent]
+
+    def forbidden(self, *args, **kwargs):
+        raise AssertionError(f"{absent} was constructed")
+
+    monkeypatch.setattr(cls, "__init__", forbidden)
+    data = load_scene("default", ["grid.cells_per_thickness=1"]).to_dict()
+    if absent == "band_imperfection":
+        data["effects"] = [{"type": "cortex_growth_pattern"}]
+    scene = Scene.from_dict(data)
+    setup, _ = build_setup(scene)
+    op = HyperelasticOperator(setup.grid, setup.material, setup.conditions)
+    model = growth.GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
+    step = ImplicitGrowthStep(op, model)
+    step.prepare(np.zeros((setup.grid.n_cells, 2)), 0.005, 0.005)
+    assert step._target_t_cells.size == 0
+    if absent == "band_imperfection":
+        assert step._source_cells.size == 0
+    # the patch is live: asking for the effect does construct it
+    with pytest.raises(AssertionError, match="was constructed"):
+        build_effects(load_scene("fig5_row2" if absent != "harmonic_perturbation" else "fig7_row2"))
