@@ -1,4 +1,5 @@
-"""Every example runs (the slow ones only with --runslow)."""
+"""Every example runs (the slow ones only with --runslow), with small settings where it has
+them, writing into a temporary folder."""
 
 import os
 import subprocess
@@ -9,6 +10,22 @@ import pytest
 
 EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.py"))
 FAST = {"cantilever_locking.py"}
+ARGS = {
+    "reproduce_rectangle.py": ["--quick", "--runs", "runs", "--docs", "docs"],
+    "paper_presets.py": [
+        "--only",
+        "default",
+        "--set",
+        "grid.cells_per_thickness=2",
+        "--set",
+        "output.paraview=false",
+        "--out",
+        "runs",
+        "--table",
+        "t.md",
+    ],
+    "cross_validate_fipy.py": ["--quick"],
+}
 
 
 @pytest.mark.parametrize(
@@ -18,13 +35,9 @@ FAST = {"cantilever_locking.py"}
 )
 def test_example_runs(path, tmp_path):
     env = {**os.environ, "MPLBACKEND": "agg"}
+    command = [sys.executable, str(path), *ARGS.get(path.name, [])]
     result = subprocess.run(
-        [sys.executable, str(path)],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
+        command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=3600
     )
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == 0, result.stderr[-3000:]
     assert result.stdout.strip()

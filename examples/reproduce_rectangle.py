@@ -1,0 +1,207 @@
+"""The paper's rectangle results (figures 2-5) from gridfold runs, with an honest comparison.
+
+For each preset of figures 2, 3 and 5 it runs gridfold (or reuses a finished run in
+``--runs``), then writes into ``--docs``:
+
+- ``fig2.png``, ``fig5.png``: four rows (Gamma_G = 2.5e-2 ... 2.5e-5) of G_r, G_t, sigma_r,
+  sigma_t on the deformed shape, once the folds are well developed (amplitude = h), and
+  ``fig2_paper_tau.png``, ``fig5_paper_tau.png`` at the tau the paper shows;
+- ``fig3.png`` (h = 0.03 and 0.07) and ``fig4b.png`` (measured lambda/h on the eq 11-12
+  curve, beta = 1);
+- ``rectangle-results.md``: the tables (Gamma_G, the paper's tau, our onset tau, measured and
+  predicted lambda/h, their ratio), the grid convergence of one case, and the imperfection
+  study that explains why our onset differs from the paper's tau.
+
+Run: python examples/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--quick]
+(``--quick``: 2 cells across the cortex and no studies, for the test that runs every example).
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.image import imread
+
+from gridfold.plots import plot_panels
+from gridfold.plots.theory import plot_wavelength_curves
+from gridfold.scene import load_scene
+from gridfold.scene.build import build_setup
+
+FIG2 = ["fig2_row1", "fig2_row2", "fig2_row3", "fig2_row4"]
+FIG5 = ["fig5_row1", "fig5_row2", "fig5_row3", "fig5_row4"]
+FIG3 = ["fig3a", "fig2_row2", "fig3b"]
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--runs", default="gridfold-runs/paper", help="run folders (reused)")
+parser.add_argument("--docs", default="docs", help="where figures and tables go")
+parser.add_argument("--quick", action="store_true", help="coarse grids, no studies")
+args = parser.parse_args()
+runs, docs = Path(args.runs), Path(args.docs)
+docs.mkdir(parents=True, exist_ok=True)
+common = ["--set", "output.paraview=false"]
+if args.quick:
+    common += ["--set", "grid.cells_per_thickness=2"]
+
+
+def run(name, extra=(), label=None):
+    """Run preset ``name`` (with ``extra`` overrides) into runs/label unless it is done."""
+    out = runs / (label or name)
+    overrides = [*common, *extra]
+    # as summary.json stores it (JSON turns tuples into lists)
+    wanted = json.loads(json.dumps(load_scene(name, overrides[1::2]).to_dict()))
+    summary_path = out / "summary.json"
+    if summary_path.exists():
+        summary = json.loads(summary_path.read_text())
+        if summary["scene"] == wanted and not summary.get("interrupted"):
+            return summary
+    command = [
+        sys.executable,
+        "-m",
+        "gridfold.cli",
+        "run",
+        name,
+        "--out",
+        str(out),
+        "--no-progress",
+        *overrides,
+    ]
+    print("$", " ".join(command[2:]), flush=True)
+    subprocess.run(command, check=False)
+    return json.loads(summary_path.read_text())
+
+
+def tau_at(folder, amplitude):
+    """First tau at which the fold amplitude reaches ``amplitude`` h (None if never)."""
+    history = json.loads((Path(folder) / "history.json").read_text())["history"]
+    tau, amp = np.array(history["tau"]), np.array(history["fold_amplitude"])
+    above = np.flatnonzero(amp >= amplitude)
+    if above.size == 0:
+        return None
+    k = above[0]
+    if k == 0:
+        return float(tau[0])
+    return float(np.interp(amplitude, amp[k - 1 : k + 1], tau[k - 1 : k + 1]))
+
+
+def fmt(value, spec=".3g"):
+    return "–" if value is None else format(value, spec)
+
+
+def stacked(names, path, tau_key):
+    """Rows of four panels, one per run, stacked into one PNG."""
+    images = []
+    for name in names:
+        scene = load_scene(name)
+        setup, _ = build_setup(scene)
+        tau = scene.meta.paper_tau if tau_key == "paper" else None
+        row = docs / f".{name}_{tau_key}.png"
+        title = f"{name}: Γ_G = {scene.growth.gamma_g:g}"
+        plot_panels(runs / name, setup.grid, tau=tau, path=row, depth=12.0, title=title)
+        images.append(imread(row))
+        row.unlink()
+    width = max(i.shape[1] for i in images)
+    height = sum(i.shape[0] for i in images)
+    fig = Figure(figsize=(width / 150, height / 150), dpi=150)
+    top = 1.0
+    for image in images:
+        h = image.shape[0] / height
+        ax = fig.add_axes((0, top - h, image.shape[1] / width, h))
+        ax.imshow(image)
+        ax.set_axis_off()
+        top -= h
+    fig.savefig(path, dpi=150)
+
+
+rows, results = [], {}
+for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
+    summary = run(name)
+    results[name] = summary
+    scene = summary["scene"]
+    h = scene["geometry"]["cortex_thickness"]
+    measured = summary["wavelength_over_thickness"]
+    predicted = summary["predicted_wavelength_over_thickness"]
+    fft = None if summary["wavelength_fft"] is None else summary["wavelength_fft"] / h
+    ratio = None if measured is None else measured / predicted
+    pattern = summary["stress_pattern"] or {}
+    rows.append(
+        f"| {name} | {scene['growth']['gamma_g']:.1e} | {h:g} | {scene['meta']['paper_tau']:g} | "
+        f"{fmt(summary['tau_onset'], '.4f')} | {fmt(tau_at(runs / name, 1.0), '.4f')} | "
+        f"{fmt(measured)} | {fmt(fft)} | {predicted:.3g} | {fmt(ratio, '.2f')} | "
+        f"{pattern.get('radial_tension_in_gyri')} | "
+        f"{pattern.get('tangential_compression_in_gyri')} |"
+        + ("" if summary["converged"] else f" stopped: {summary['stop_reason'][:50]}")
+    )
+table = "\n".join(
+    [
+        "| case | Γ_G | h | paper τ | our onset τ (0.1 h) | our τ at 1 h | λ/h (sulci) "
+        "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | radial tension in gyri "
+        "| tangential compression in gyri |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+        *rows,
+    ]
+)
+print(table)
+
+stacked(FIG2, docs / "fig2.png", "final")
+stacked(FIG5, docs / "fig5.png", "final")
+stacked(FIG2, docs / "fig2_paper_tau.png", "paper")
+stacked(FIG5, docs / "fig5_paper_tau.png", "paper")
+stacked(["fig3a", "fig3b"], docs / "fig3.png", "final")
+points = [
+    (results[n]["scene"]["growth"]["gamma_g"], results[n]["wavelength_over_thickness"])
+    for n in FIG2
+    if results[n]["wavelength_over_thickness"] is not None
+]
+plot_wavelength_curves(docs / "fig4b.png", betas=(1.0,), points=points)
+
+sections = [f"## Figures 2, 3 and 5\n\n{table}\n"]
+if not args.quick:
+    # grid convergence of lambda and onset tau for figure 2 row 2
+    lines = [
+        "| cells across the cortex | λ/h (sulci) | onset τ | τ at 1 h | Newton its | wall s |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for cells in (3, 6, 12):
+        label = f"fig2_row2_n{cells}"
+        summary = run("fig2_row2", ["--set", f"grid.cells_per_thickness={cells}"], label)
+        lines.append(
+            f"| {cells} | {fmt(summary['wavelength_over_thickness'], '.4g')} | "
+            f"{fmt(summary['tau_onset'], '.4f')} | {fmt(tau_at(runs / label, 1.0), '.4f')} "
+            f"| {summary['n_newton_iterations']} | {summary['wall_time_s']:.0f} |"
+        )
+    sections.append("## Grid convergence (figure 2 row 2)\n\n" + "\n".join(lines) + "\n")
+    # why our onset is later than the paper's tau: the size of the imperfection
+    lines = [
+        "| imperfection amplitude × eq 13 | onset τ (0.1 h) | τ at 1 h | λ/h |",
+        "| ---: | ---: | ---: | ---: |",
+    ]
+    for factor in (0.1, 1.0, 10.0, 100.0):
+        label = f"fig2_row2_imperfection{factor:g}"
+        amplitude = factor / 2.5e-3
+        summary = run(
+            "fig2_row2",
+            ["--set", f"effects.0.amplitude={amplitude:g}", "--set", "grid.cells_per_thickness=3"],
+            label,
+        )
+        lines.append(
+            f"| {factor:g} | {fmt(summary['tau_onset'], '.4f')} | "
+            f"{fmt(tau_at(runs / label, 1.0), '.4f')} | "
+            f"{fmt(summary['wavelength_over_thickness'])} |"
+        )
+    sections.append(
+        "## Onset against the size of the imperfection (figure 2 row 2, 3 cells)"
+        "\n\n" + "\n".join(lines) + "\n"
+    )
+
+results_md = docs / "rectangle-results.md"
+generated = "\n".join(sections)
+text = results_md.read_text() if results_md.exists() else ""
+start, end = "<!-- generated -->", "<!-- /generated -->"
+block = f"{start}\n{generated}\n{end}"
+text = (text.split(start)[0] + block + text.split(end)[1]) if start in text else block + "\n"
+results_md.write_text(text)
+print(f"wrote {results_md} and figures in {docs}/")
