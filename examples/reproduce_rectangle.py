@@ -12,7 +12,7 @@ For each preset of figures 2, 3 and 5 it runs gridfold (or reuses a finished run
   predicted lambda/h, their ratio), the grid convergence of one case, and the imperfection
   study that explains why our onset differs from the paper's tau.
 
-Run: python examples/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--quick]
+Run: python examples/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
 (``--quick``: 2 cells across the cortex and no studies, for the test that runs every example).
 """
 
@@ -39,12 +39,13 @@ parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--runs", default="gridfold-runs/paper", help="run folders (reused)")
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, no studies")
+parser.add_argument("--set", action="append", default=[], help="override for every run")
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
 common = ["--set", "output.paraview=false"]
-if args.quick:
-    common += ["--set", "grid.cells_per_thickness=2"]
+for value in args.set + (["grid.cells_per_thickness=2"] if args.quick else []):
+    common += ["--set", value]
 
 
 def run(name, extra=(), label=None):

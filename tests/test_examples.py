@@ -12,18 +12,6 @@ EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.py"))
 FAST = {"cantilever_locking.py"}
 ARGS = {
     "reproduce_rectangle.py": ["--quick", "--runs", "runs", "--docs", "docs"],
-    "paper_presets.py": [
-        "--only",
-        "default",
-        "--set",
-        "grid.cells_per_thickness=2",
-        "--set",
-        "output.paraview=false",
-        "--out",
-        "runs",
-        "--table",
-        "t.md",
-    ],
     "cross_validate_fipy.py": ["--quick"],
 }
 
