@@ -52,6 +52,7 @@ from pde.trackers.base import FinishedSimulation
 
 import gridfold.simulation.runner as runner
 from gridfold.analysis import fold_amplitude
+from gridfold.analysis.onset import first_passage
 from gridfold.grids import rectangle_grid
 from gridfold.growth import BandImperfection, GrowthLaw, StressDrivenGrowth
 from gridfold.mechanics import ConvergenceError, Material, rectangle_conditions
@@ -159,18 +160,6 @@ def budgeted_pde(max_solves: int | None):
         runner.StressDrivenGrowth = original
 
 
-def crossing(tau: np.ndarray, amplitude: np.ndarray, threshold: float) -> float | None:
-    """First tau at which ``amplitude`` passes ``threshold``, linearly interpolated."""
-    above = np.flatnonzero(amplitude >= threshold)
-    if above.size == 0:
-        return None
-    k = above[0]
-    if k == 0:
-        return float(tau[0])
-    a0, a1 = amplitude[k - 1], amplitude[k]
-    return float(tau[k - 1] + (threshold - a0) / (a1 - a0) * (tau[k] - tau[k - 1]))
-
-
 def setup_for(gamma_g: float, cells_per_thickness: int, **grid_args) -> GrowthSetup:
     grid = rectangle_grid(
         cortex_thickness=CORTEX_THICKNESS, cells_per_thickness=cells_per_thickness, **grid_args
@@ -231,7 +220,7 @@ def run_case(gamma_g, route, args, out_root: Path) -> dict:
     newton0 = np.concatenate([[0.0], newton])
     crossings, newton_to = {}, {}
     for threshold in THRESHOLDS:
-        t_cross = crossing(tau0, amplitude0, threshold)
+        t_cross = first_passage(tau0, amplitude0, threshold)
         crossings[threshold] = t_cross
         newton_to[threshold] = None if t_cross is None else float(np.interp(t_cross, tau0, newton0))
     return {

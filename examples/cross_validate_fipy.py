@@ -139,6 +139,7 @@ def run_gridfold(gamma_g, tau_end, cells_per_thickness, out: Path):
     x = nodes[grid.surface_nodes, 0]
     profiles = np.array([surface_deflection(grid, nodes + d) for d in disp])
     amps = 0.5 * (profiles.max(axis=1) - profiles.min(axis=1)) / H_CORTEX
+    profiles = np.vstack([np.zeros_like(x), profiles])
     return np.concatenate([[0.0], times]), np.concatenate([[0.0], amps]), x, profiles
 
 
@@ -188,7 +189,9 @@ def main(argv=None):
         fm = measures(ft, fa, x, fp)
         t_fipy = time.time() - t0
         t0 = time.time()
-        gt, ga, gx, gp = run_gridfold(gamma_g, tau_end, gf_cells, cache / f"gf_{gamma_g:g}_{gf_cells}")
+        gt, ga, gx, gp = run_gridfold(
+            gamma_g, tau_end, gf_cells, cache / f"gf_{gamma_g:g}_{gf_cells}"
+        )
         gm = measures(gt, ga, gx, gp)
         t_gf = time.time() - t0
         # eq 12's critical stress, reached at τ = σ / 4μ (appendix A.1), and eq 11

@@ -22,10 +22,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
+from gridfold.analysis.onset import first_passage
 from gridfold.plots import plot_panels
 from gridfold.plots.theory import plot_wavelength_curves
 from gridfold.scene import load_scene
@@ -78,14 +78,7 @@ def run(name, extra=(), label=None):
 def tau_at(folder, amplitude):
     """First tau at which the fold amplitude reaches ``amplitude`` h (None if never)."""
     history = json.loads((Path(folder) / "history.json").read_text())["history"]
-    tau, amp = np.array(history["tau"]), np.array(history["fold_amplitude"])
-    above = np.flatnonzero(amp >= amplitude)
-    if above.size == 0:
-        return None
-    k = above[0]
-    if k == 0:
-        return float(tau[0])
-    return float(np.interp(amplitude, amp[k - 1 : k + 1], tau[k - 1 : k + 1]))
+    return first_passage(history["tau"], history["fold_amplitude"], amplitude)
 
 
 def fmt(value, spec=".3g"):

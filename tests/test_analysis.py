@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from gridfold.analysis.folds import measure_folds
+from gridfold.analysis.onset import first_passage
 from gridfold.analysis.stability import zero_crossing
 from gridfold.analysis.stress_patterns import stress_pattern
 from gridfold.grids import rectangle_grid
@@ -46,6 +47,12 @@ def test_flat_surface_has_no_folds():
     assert folds.fold_amplitude == 0 and folds.n_folds == 0
     assert folds.wavelength_spacing is None and folds.wavelength_fft is None
     assert folds.gyrification_index == pytest.approx(1.0)
+
+
+def test_first_passage():
+    assert first_passage([0, 1, 2], [0.0, 0.05, 0.15], 0.1) == pytest.approx(1.5)
+    assert first_passage([0, 1], [0.2, 0.3], 0.1) == 0.0
+    assert first_passage([0, 1], [0.0, 0.05], 0.1) is None
 
 
 def test_zero_crossing():

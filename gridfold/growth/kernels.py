@@ -22,7 +22,7 @@ from ..mechanics.growth_kernels import (
     cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
 )
-from ..mechanics.kernels import CENTRE, cell_energy
+from ..mechanics.kernels import CENTRE, cell_energy, gather_cell, scatter_cell
 
 LOCAL_TOLERANCE = 1e-12
 LOCAL_MAX_ITERATIONS = 40
@@ -133,10 +133,7 @@ def _assemble_step(
     has_source = source_dtau_cells.shape[0] > 0
     for idx in prange(cells.shape[0]):
         cell = cells[idx]
-        xe = np.empty((4, 2))
-        for node in range(4):
-            xe[node, 0] = x[connectivity[cell, node], 0]
-            xe[node, 1] = x[connectivity[cell, node], 1]
+        xe = gather_cell(x, connectivity, cell)
         grad = np.empty(8)
         hess = np.empty((8, 8))
         jac_inv = np.empty((2, 2))
@@ -218,16 +215,7 @@ def _assemble_step(
             for r in range(8):
                 for c in range(8):
                     hess[r, c] += mixed[r, 0] * dgdx[0, c] + mixed[r, 1] * dgdx[1, c]
-        for r in range(8):
-            dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
-            if dof >= 0:
-                residual[dof] += grad[r]
-        if want_hess:
-            for r in range(8):
-                for c in range(8):
-                    pos = csr_pos[cell, r, c]
-                    if pos >= 0:
-                        data[pos] += hess[r, c]
+        scatter_cell(cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data)
 
 
 assemble_step_serial = jit(renamed(_assemble_step, "assemble_step_serial"))

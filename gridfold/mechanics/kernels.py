@@ -239,6 +239,32 @@ def cell_energy(
     return energy
 
 
+@jit
+def gather_cell(x, connectivity, cell):
+    """The four node positions of ``cell``, (4, 2)."""
+    xe = np.empty((4, 2))
+    for node in range(4):
+        xe[node, 0] = x[connectivity[cell, node], 0]
+        xe[node, 1] = x[connectivity[cell, node], 1]
+    return xe
+
+
+@jit
+def scatter_cell(cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data):
+    """Add a cell's gradient (8,) to the residual and, if asked, its (8, 8) matrix into the
+    CSR data at the precomputed positions; prescribed dofs are skipped."""
+    for r in range(8):
+        dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
+        if dof >= 0:
+            residual[dof] += grad[r]
+    if want_hess:
+        for r in range(8):
+            for c in range(8):
+                pos = csr_pos[cell, r, c]
+                if pos >= 0:
+                    data[pos] += hess[r, c]
+
+
 def _assemble(
     cells,
     x,
@@ -266,10 +292,7 @@ def _assemble(
     energy = 0.0
     for idx in prange(cells.shape[0]):
         cell = cells[idx]
-        xe = np.empty((4, 2))
-        for node in range(4):
-            xe[node, 0] = x[connectivity[cell, node], 0]
-            xe[node, 1] = x[connectivity[cell, node], 1]
+        xe = gather_cell(x, connectivity, cell)
         grad = np.empty(8)
         hess = np.empty((8, 8))
         energy += cell_energy(
@@ -291,16 +314,9 @@ def _assemble(
             hess,
         )
         if want_grad:
-            for r in range(8):
-                dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
-                if dof >= 0:
-                    residual[dof] += grad[r]
-        if want_hess:
-            for r in range(8):
-                for c in range(8):
-                    pos = csr_pos[cell, r, c]
-                    if pos >= 0:
-                        data[pos] += hess[r, c]
+            scatter_cell(
+                cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data
+            )
     return energy
 
 

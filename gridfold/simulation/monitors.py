@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis import fold_amplitude
+from ..analysis.onset import first_passage
 from ..analysis.stability import mode_wavelength, smallest_eigenpair, zero_crossing
 from ..growth import StepRecord, StressDrivenGrowth
 from ..io.checkpoint import Checkpoint
@@ -40,16 +41,7 @@ class History:
     def onset(self, threshold: float) -> float | None:
         """First tau at which the fold amplitude passes ``threshold`` (in h), linearly
         interpolated between steps; None if it never does."""
-        tau = np.array(self.rows["tau"])
-        amplitude = np.array(self.rows["fold_amplitude"])
-        above = np.flatnonzero(amplitude >= threshold)
-        if above.size == 0:
-            return None
-        k = above[0]
-        if k == 0:
-            return float(tau[0])
-        a0, a1 = amplitude[k - 1], amplitude[k]
-        return float(tau[k - 1] + (threshold - a0) / (a1 - a0) * (tau[k] - tau[k - 1]))
+        return first_passage(self.rows["tau"], self.rows["fold_amplitude"], threshold)
 
 
 class Stability:
