@@ -59,3 +59,33 @@ def test_an_absent_effect_is_never_constructed(absent, monkeypatch):
     # the patch is live: asking for the effect does construct it
     with pytest.raises(AssertionError, match="was constructed"):
         build_effects(load_scene("fig5_row2" if absent != "harmonic_perturbation" else "fig7_row2"))
+
+
+@pytest.mark.parametrize("name", list(list_presets()))
+def test_every_preset_runs(name, tmp_path):
+    """A few steps of each preset on its coarsest grid: the scene builds, the stepper
+    advances and the outputs are written (the full runs are in docs/)."""
+    from gridfold.cli import main
+
+    out = tmp_path / name
+    code = main(
+        [
+            "run",
+            name,
+            "--out",
+            str(out),
+            "--no-progress",
+            "--set",
+            "grid.cells_per_thickness=1",
+            "--set",
+            "run.tau_end=0.004",
+            "--set",
+            "run.snapshots=[]",
+            "--set",
+            "output.paraview=false",
+            "--set",
+            "output.figures=false",
+        ]
+    )
+    assert code == 0
+    assert (out / "summary.json").exists() and (out / "fields.h5").exists()
