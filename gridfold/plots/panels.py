@@ -171,7 +171,7 @@ def _build(
         ax.set_ylim(*ylim)
         ax.set_aspect("equal", adjustable="box")
         ax.set_title(panel_title, fontsize=10)
-        ax.set_xlabel(r"$x$")
+        ax.set_xlabel(r"$\rho$" if grid.axisymmetric else r"$x$")
         ax.tick_params(labelsize=8)
         extend = "neither"
         if label.startswith("sigma") and stress_limit is not None:
@@ -187,7 +187,7 @@ def _build(
         collections.append(coll)
         surface_lines.append(line_s)
         interface_lines.append(line_i)
-    axes[0].set_ylabel(r"$y$")
+    axes[0].set_ylabel(r"$z$" if grid.axisymmetric else r"$y$")
     panels = _Panels(
         fig, list(axes), collections, surface_lines, interface_lines, cells, surface, interface
     )
