@@ -159,7 +159,7 @@ if not args.quick:
         "| cells across the cortex | λ/h (sulci) | onset τ | τ at 1 h | Newton its | wall s |",
         "| ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for cells in (3, 6, 12):
+    for cells in (2, 4, 8):
         label = f"fig2_row2_n{cells}"
         summary = run("fig2_row2", ["--set", f"grid.cells_per_thickness={cells}"], label)
         lines.append(

@@ -31,122 +31,43 @@ def _scene_name(scene: str) -> str:
     return Path(scene).stem if scene.endswith(".toml") else scene
 
 
-def _summary(scene, setup, result, theory_prediction) -> dict:
-    from .analysis.folds import measure_folds
-    from .analysis.stress_patterns import stress_pattern
-
-    folds = measure_folds(setup.grid, result.positions, setup.cortex_thickness)
-    stress = setup_stress(setup, result)
-    wavelength = folds.wavelength_spacing
-    h = setup.cortex_thickness
-    return {
-        "gridfold_version": __version__,
-        "scene": scene.to_dict(),
-        "tau_final": result.tau_final,
-        "tau_onset": result.tau_onset,
-        "onset_threshold_over_thickness": 0.1,
-        "wavelength": wavelength,
-        "wavelength_source": "spacing of the two sulci nearest the centre",
-        "wavelength_spacing": folds.wavelength_spacing,
-        "wavelength_fft": folds.wavelength_fft,
-        "wavelength_over_thickness": None if wavelength is None else wavelength / h,
-        "predicted_wavelength_over_thickness": theory_prediction["wavelength_over_thickness"],
-        "tau_bifurcation": result.tau_bifurcation,
-        "bifurcation_wavelength": result.bifurcation_wavelength,
-        "n_folds": folds.n_folds,
-        "gyrification_index": folds.gyrification_index,
-        "fold_amplitude": folds.fold_amplitude,
-        "fold_amplitude_over_thickness": folds.fold_amplitude / h,
-        "stress_pattern": None
-        if stress is None
-        else stress_pattern(setup.grid, result.positions, stress, setup.cortex_thickness),
-        "converged": result.converged,
-        "interrupted": result.interrupted,
-        "stop_reason": result.stop_reason,
-        "n_equilibrium_solves": result.counters.get("equilibrium_solves"),
-        "n_newton_iterations": result.counters.get("newton_iterations"),
-        "n_steps": result.counters.get("steps"),
-        "n_rejected_steps": result.counters.get("rejected"),
-        "dofs": setup.grid.n_nodes * 2,
-        "wall_time_s": result.wall_time_s,
-    }
-
-
-def setup_stress(setup, result) -> dict | None:
-    """Cell stresses of the last stored state (None if nothing was stored)."""
-    import h5py
-
-    path = result.out_dir / "fields.h5"
-    if not path.exists():
-        return None
-    with h5py.File(path) as f:
-        data = f["data"][-1]
-    return {"rr": data[2].ravel(), "tt": data[3].ravel(), "rt": data[4].ravel()}
-
-
-def _write_outputs(scene, setup, out: Path) -> list[Path]:
-    """The optional outputs the scene asks for (ParaView, figures, animation)."""
-    written = []
-    if scene.output.paraview:
-        from .io.paraview import write_paraview
-
-        written.append(write_paraview(out, setup.grid))
-    if scene.output.figures:
-        from .plots import plot_panels, plot_surface_profiles
-
-        for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
-            suffix = "" if tau is None else f"_tau{tau:g}"
-            path = out / f"panels{suffix}.png"
-            plot_panels(out, setup.grid, tau=tau, path=path)
-            written.append(path)
-        plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
-        written.append(out / "surface_profiles.png")
-    if scene.output.animation:
-        from .plots import animate
-
-        written.append(animate(out, setup.grid, out / "folding.gif"))
-    return written
-
-
 def _run(args: argparse.Namespace) -> int:
-    from .io import write_json_atomic
-    from .io.atomic import write_text_atomic
     from .scene import SceneError, load_scene
-    from .scene.build import build_setup
-    from .simulation import run_growth
-    from .theory import predict
+    from .simulation.scene_run import run_scene
 
+    if args.resume:
+        out = Path(args.resume)
+        if args.scene or args.set:
+            return _fail("--resume continues DIR with its own scene.toml: give no SCENE or --set")
+        if not (out / "scene.toml").exists():
+            return _fail(f"--resume {out}: no scene.toml there (not a gridfold run folder)")
     try:
         if args.resume:
-            out = Path(args.resume)
-            if args.scene or args.set:
-                return _fail(
-                    "--resume continues DIR with its own scene.toml: give no SCENE or --set"
-                )
-            if not (out / "scene.toml").exists():
-                return _fail(f"--resume {out}: no scene.toml there (not a gridfold run folder)")
-            scene = load_scene(out / "scene.toml")
-            name = out.name
+            scene, name = load_scene(out / "scene.toml"), out.name
         else:
             name = _scene_name(args.scene or DEFAULT_SCENE)
             scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
             out = Path(args.out) if args.out else Path(RUNS_FOLDER) / name
-        setup, settings = build_setup(scene)
+        from .scene.build import build_setup
+
+        build_setup(scene)  # a scene that cannot be built fails here, before any output
     except SceneError as err:
         return _fail(str(err))
-    settings.progress = not args.no_progress
-    if not args.resume:
-        write_text_atomic(out / "scene.toml", scene.to_toml())
-    theory_prediction = predict(scene.growth.gamma_g, scene.material.beta)
-    print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
-    print(
-        f"  {setup.grid.shape[0]} x {setup.grid.shape[1]} cells, {setup.grid.n_nodes * 2} "
-        f"unknowns, tau_end = {settings.tau_end}, stepper {settings.stepper}; "
-        f"outputs in {out}/"
+
+    def announce(setup, settings):
+        print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
+        print(
+            f"  {setup.grid.shape[0]} x {setup.grid.shape[1]} cells, tau_end = "
+            f"{settings.tau_end}, stepper {settings.stepper}; outputs in {out}/"
+        )
+
+    summary, result, _, written = run_scene(
+        scene,
+        out,
+        resume=args.resume is not None,
+        progress=not args.no_progress,
+        announce=announce,
     )
-    result = run_growth(setup, settings, out, resume=args.resume is not None)
-    summary = _summary(scene, setup, result, theory_prediction)
-    write_json_atomic(out / "summary.json", summary)
     if result.interrupted:
         print(
             f"stopped at tau = {result.tau_final:.5g}; continue with: gridfold run --resume {out}"
@@ -159,13 +80,12 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 1
-    written = _write_outputs(scene, setup, out)
     lam = summary["wavelength_over_thickness"]
     print(
-        f"reached tau = {result.tau_final:.5g} ({result.stop_reason}); fold amplitude "
-        f"{summary['fold_amplitude_over_thickness']:.3g} h, {summary['n_folds']} folds, "
-        f"lambda/h = {'-' if lam is None else f'{lam:.3g}'} (closed form eq 11: "
-        f"{summary['predicted_wavelength_over_thickness']:.3g}); "
+        f"reached tau = {result.tau_final:.5g} ({result.stop_reason}); {summary['dofs']} "
+        f"unknowns, fold amplitude {summary['fold_amplitude_over_thickness']:.3g} h, "
+        f"{summary['n_folds']} folds, lambda/h = {'-' if lam is None else f'{lam:.3g}'} "
+        f"(closed form eq 11: {summary['predicted_wavelength_over_thickness']:.3g}); "
         f"{summary['n_newton_iterations']} Newton iterations, {result.wall_time_s:.1f} s"
     )
     print(
@@ -259,6 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
     theory.add_argument("--json", action="store_true", help="print JSON")
     theory.add_argument("--plot", metavar="FILE", help="draw figure 4a into FILE")
     theory.set_defaults(func=_theory)
+
+    from . import compare, sweep
+
+    sweep.add_parser(sub)
+    compare.add_parser(sub)
     return parser
 
 

@@ -68,7 +68,7 @@ def test_run_writes_summary_and_fields(tmp_path, capsys):
         (["run", "--set", "growth.gama_g=1"], "gamma_g"),
         (["run", "--set", "growth.gamma_g=-1"], "growth.gamma_g"),
         (["run", "nosuchscene"], "nosuchscene"),
-        (["run", "fig7_row1"], "not built yet"),
+        (["run", "--set", "geometry.kind=torus"], "geometry.kind"),
         (["show", "fig99"], "fig99"),
         (["theory", "--gamma-g", "-1"], "gamma_g"),
     ],

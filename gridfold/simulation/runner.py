@@ -124,6 +124,7 @@ class RunResult:
     out_dir: Path
     tau_onset: float | None = None
     interrupted: bool = False
+    dofs: int = 0
     tau_bifurcation: float | None = None
     bifurcation_wavelength: float | None = None
     stability: dict = field(default_factory=dict)
@@ -286,6 +287,7 @@ def run_growth(
         out_dir=out_dir,
         tau_onset=history.onset(onset_threshold),
         interrupted=interrupted,
+        dofs=eq.op.n_free,
         tau_bifurcation=tau_bifurcation,
         bifurcation_wavelength=bifurcation_wavelength,
         stability={k: list(v) for k, v in stability.rows.items()},

@@ -1,0 +1,142 @@
+"""Run a scene into a folder: the one path behind ``gridfold run`` and ``gridfold sweep``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from .. import __version__
+from ..io import write_json_atomic
+from ..io.atomic import write_text_atomic
+from .runner import GrowthSetup, RunResult, RunSettings, run_growth
+
+
+def run_scene(
+    scene,
+    out_dir,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
+) -> tuple[dict, RunResult, GrowthSetup, list[Path]]:
+    """Build and run ``scene`` into ``out_dir``: ``scene.toml`` (unless resuming), the run's
+    own files, ``summary.json`` and, for a run that reached its end, the outputs the scene
+    asks for (ParaView, figures, animation).
+
+    Parameters
+    ----------
+    scene : gridfold.scene.Scene
+        A validated scene.
+    out_dir : path
+        The run folder.
+    resume : bool
+        Continue from the folder's checkpoint.
+    progress : bool
+        Show the progress bar.
+    announce : callable, optional
+        Called with the setup and settings before the run starts.
+
+    Returns
+    -------
+    tuple
+        (summary dict, RunResult, GrowthSetup, paths of the optional outputs written).
+    """
+    from ..scene.build import build_setup
+
+    out = Path(out_dir)
+    setup, settings = build_setup(scene)
+    settings.progress = progress
+    if not resume:
+        write_text_atomic(out / "scene.toml", scene.to_toml())
+    if announce is not None:
+        announce(setup, settings)
+    result = run_growth(setup, settings, out, resume=resume)
+    summary = summarize(scene, setup, result)
+    write_json_atomic(out / "summary.json", summary)
+    written = []
+    if result.converged and not result.interrupted:
+        written = write_outputs(scene, setup, out)
+    return summary, result, setup, written
+
+
+def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
+    """The numbers of ``summary.json`` (see the README for each key)."""
+    from ..analysis.folds import measure_folds
+    from ..analysis.stress_patterns import stress_pattern
+    from ..theory import predict
+
+    folds = measure_folds(setup.grid, result.positions, setup.cortex_thickness)
+    stress = last_stress(result.out_dir)
+    wavelength = folds.wavelength_spacing
+    h = setup.cortex_thickness
+    prediction = predict(scene.growth.gamma_g, scene.material.beta)
+    return {
+        "gridfold_version": __version__,
+        "scene": scene.to_dict(),
+        "tau_final": result.tau_final,
+        "tau_onset": result.tau_onset,
+        "onset_threshold_over_thickness": 0.1,
+        "wavelength": wavelength,
+        "wavelength_source": "spacing of the two sulci nearest the centre",
+        "wavelength_spacing": folds.wavelength_spacing,
+        "wavelength_fft": folds.wavelength_fft,
+        "wavelength_over_thickness": None if wavelength is None else wavelength / h,
+        "predicted_wavelength_over_thickness": prediction["wavelength_over_thickness"],
+        "tau_bifurcation": result.tau_bifurcation,
+        "bifurcation_wavelength": result.bifurcation_wavelength,
+        "n_folds": folds.n_folds,
+        "gyrification_index": folds.gyrification_index,
+        "fold_amplitude": folds.fold_amplitude,
+        "fold_amplitude_over_thickness": folds.fold_amplitude / h,
+        "stress_pattern": None
+        if stress is None
+        else stress_pattern(setup.grid, result.positions, stress, setup.cortex_thickness),
+        "converged": result.converged,
+        "interrupted": result.interrupted,
+        "stop_reason": result.stop_reason,
+        "n_equilibrium_solves": result.counters.get("equilibrium_solves"),
+        "n_newton_iterations": result.counters.get("newton_iterations"),
+        "n_steps": result.counters.get("steps"),
+        "n_rejected_steps": result.counters.get("rejected"),
+        "dofs": result.dofs,
+        "wall_time_s": result.wall_time_s,
+    }
+
+
+def last_stress(out_dir) -> dict | None:
+    """Cell stresses of the last state stored in ``fields.h5`` (None if there is none)."""
+    import h5py
+
+    path = Path(out_dir) / "fields.h5"
+    if not path.exists():
+        return None
+    with h5py.File(path) as f:
+        if len(f["times"]) == 0:
+            return None
+        data = f["data"][-1]
+    return {"rr": data[2].ravel(), "tt": data[3].ravel(), "rt": data[4].ravel()}
+
+
+def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
+    """The optional outputs the scene asks for (ParaView, figures, animation)."""
+    out = Path(out)
+    written = []
+    if scene.output.paraview:
+        from ..io.paraview import write_paraview
+
+        written.append(write_paraview(out, setup.grid))
+    if scene.output.figures:
+        from ..plots import plot_panels, plot_surface_profiles
+
+        for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
+            suffix = "" if tau is None else f"_tau{tau:g}"
+            path = out / f"panels{suffix}.png"
+            plot_panels(out, setup.grid, tau=tau, path=path)
+            written.append(path)
+        plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
+        written.append(out / "surface_profiles.png")
+    if scene.output.animation:
+        from ..plots import animate
+
+        written.append(animate(out, setup.grid, out / "folding.gif"))
+    return written
