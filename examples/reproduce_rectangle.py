@@ -89,7 +89,7 @@ def stacked(names, path, tau_key):
     """Rows of four panels, one per run, stacked into one PNG."""
     images = []
     for name in names:
-        scene = load_scene(name)
+        scene = load_scene(runs / name / "scene.toml")  # as run, with the overrides
         setup, _ = build_setup(scene)
         tau = scene.meta.paper_tau if tau_key == "paper" else None
         row = docs / f".{name}_{tau_key}.png"
