@@ -126,6 +126,7 @@ for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
         f"{fmt(summary['tau_onset'], '.4f')} | {fmt(tau_at(runs / name, 1.0), '.4f')} | "
         f"{fmt(measured)} | {fmt(fft)} | {predicted:.3g} | {fmt(ratio, '.2f')} | "
         f"{pattern.get('radial_tension_in_gyri')} | "
+        f"{pattern.get('tangential_tension_beneath_sulci')} | "
         f"{pattern.get('tangential_compression_in_gyri')} |"
         + ("" if summary["converged"] else f" stopped: {summary['stop_reason'][:50]}")
     )
@@ -133,8 +134,8 @@ table = "\n".join(
     [
         "| case | Γ_G | h | paper τ | our onset τ (0.1 h) | our τ at 1 h | λ/h (sulci) "
         "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | radial tension in gyri "
-        "| tangential compression in gyri |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+        "| tangential tension beneath sulci | tangential compression in gyri |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- |",
         *rows,
     ]
 )
