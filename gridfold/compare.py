@@ -35,7 +35,6 @@ import argparse
 import csv
 import io
 import math
-import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -905,15 +904,3 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--no-plot", action="store_true", help="no overlay plot")
     parser.set_defaults(func=_compare_command)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m gridfold.compare ...`` (the same as ``gridfold compare ...``)."""
-    parser = argparse.ArgumentParser(prog="gridfold")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["compare", *(sys.argv[1:] if argv is None else argv)])
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

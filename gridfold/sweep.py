@@ -36,7 +36,6 @@ import json
 import math
 import os
 import re
-import sys
 import time
 import tomllib
 import traceback
@@ -811,15 +810,3 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--force", action="store_true", help="rerun finished runs too")
     parser.set_defaults(func=_sweep_command)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m gridfold.sweep ...`` (the same as ``gridfold sweep ...``)."""
-    parser = argparse.ArgumentParser(prog="gridfold")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

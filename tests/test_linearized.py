@@ -36,7 +36,6 @@ def test_exact_rate_positive_and_band_limited():
     assert np.isnan(growth_rate(problem, 80 * np.pi / 2, 0.35))
 
 
-@pytest.mark.slow
 def test_fipy_rates_match_exact_rates_nearly_incompressible():
     """κ/μ = 100, 8 cortex cells: FiPy's rates within 10 % of the exact ones (no locking;
     the error is first order in the cell size, about 3 % with 16 cells)."""
@@ -48,7 +47,6 @@ def test_fipy_rates_match_exact_rates_nearly_incompressible():
         assert rates[n - 1] < exact  # converges from below
 
 
-@pytest.mark.slow
 def test_cross_validation_quick_agrees_with_gridfold(tmp_path):
     """Γ_G = 2.5e-3 on coarse grids: wavelength within 10 %, onset τ within 15 % (issue 7)."""
     spec = importlib.util.spec_from_file_location(

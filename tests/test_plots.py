@@ -8,30 +8,12 @@ from matplotlib.collections import PolyCollection
 from PIL import Image
 
 from gridfold.grids import rectangle_grid
-from gridfold.growth import BandImperfection, GrowthLaw
-from gridfold.mechanics import Material, rectangle_conditions
 from gridfold.plots import animate, plot_panels, plot_surface_profiles
-from gridfold.simulation import GrowthSetup, RunSettings, run_growth
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    """A small folding run with four snapshots (made once for the module)."""
-    grid = rectangle_grid(length=0.8, core_depth=0.5, cortex_thickness=0.05, cells_per_thickness=2)
-    setup = GrowthSetup(
-        grid,
-        Material(1, 100),
-        GrowthLaw(2.5e-5),
-        [BandImperfection()],
-        rectangle_conditions(),
-        0.05,
-    )
-    settings = RunSettings(
-        0.2, snapshots=(0.005, 0.01, 0.02), stop_fold_amplitude=1.0, progress=False
-    )
-    run_dir = tmp_path_factory.mktemp("plot_run")
-    run_growth(setup, settings, run_dir)
-    return run_dir, grid
+def run(folding_run):
+    return folding_run
 
 
 def _h5(run_dir):
