@@ -89,3 +89,19 @@ def test_every_preset_runs(name, tmp_path):
     )
     assert code == 0
     assert (out / "summary.json").exists() and (out / "fields.h5").exists()
+
+
+def test_grid_preset_sets_the_built_resolution():
+    """A scene without cells_per_thickness builds the grid its [grid] preset names."""
+    from gridfold.scene import loads_scene
+    from gridfold.scene.schema import GRID_PRESETS
+
+    text = '[geometry]\nkind = "rectangle"\n[growth]\ngamma_g = 2.5e-3\n[run]\ntau_end = 0.01\n'
+    quick = build_setup(loads_scene(text, ["grid.preset='quick'"]))[0].grid
+    n = GRID_PRESETS["quick"]["cells_per_thickness"]
+    explicit = build_setup(loads_scene(text, [f"grid.cells_per_thickness={n}"]))[0].grid
+    assert quick.node_positions.shape == explicit.node_positions.shape
+    default = build_setup(loads_scene(text))[0].grid
+    assert default.node_positions.shape[0] > quick.node_positions.shape[0]
+    tol = build_setup(loads_scene(text, ["solver.preset='publication'"]))[1].tolerance
+    assert tol == 3e-4

@@ -582,3 +582,73 @@ def test_override_error_names_the_override():
 )
 def test_format_value(value, text):
     assert format_value(value) == text
+
+
+# --- accuracy presets ([grid] preset, [solver] preset) -------------------------------------
+
+
+@pytest.mark.parametrize("name", ["quick", "default", "publication"])
+def test_accuracy_presets_supply_resolution_and_tolerance(name):
+    from gridfold.scene.schema import GRID_PRESETS, SOLVER_PRESETS
+
+    scene = loads_scene(MINIMAL, [f"grid.preset={name!r}", f"solver.preset={name!r}"])
+    assert scene.grid.preset == scene.solver.preset == name
+    assert scene.grid.cells_per_thickness == GRID_PRESETS[name]["cells_per_thickness"]
+    assert scene.solver.tolerance == SOLVER_PRESETS[name]["tolerance"]
+
+
+def test_accuracy_presets_order_and_default():
+    from gridfold.scene.schema import GRID_PRESETS, SOLVER_PRESETS
+
+    cells = [GRID_PRESETS[n]["cells_per_thickness"] for n in ("quick", "default", "publication")]
+    tols = [SOLVER_PRESETS[n]["tolerance"] for n in ("quick", "default", "publication")]
+    assert cells == sorted(cells) and tols == sorted(tols, reverse=True)
+    scene = loads_scene(MINIMAL)
+    assert (scene.grid.preset, scene.solver.preset) == ("default", "default")
+    assert scene.grid.cells_per_thickness == GRID_PRESETS["default"]["cells_per_thickness"]
+    assert scene.solver.tolerance == SOLVER_PRESETS["default"]["tolerance"]
+
+
+def test_explicit_keys_win_over_accuracy_presets():
+    scene = loads_scene(
+        MINIMAL,
+        [
+            "grid.preset='publication'",
+            "grid.cells_per_thickness=3",
+            "solver.preset='quick'",
+            "solver.tolerance=5e-4",
+        ],
+    )
+    assert (scene.grid.cells_per_thickness, scene.solver.tolerance) == (3, 5e-4)
+    assert (scene.grid.preset, scene.solver.preset) == ("publication", "quick")
+
+
+def test_accuracy_presets_round_trip_resolved():
+    scene = loads_scene(MINIMAL, ["grid.preset='quick'", "solver.preset='publication'"])
+    data = scene.to_dict()
+    assert data["grid"]["preset"] == "quick"
+    assert data["grid"]["cells_per_thickness"] == scene.grid.cells_per_thickness  # resolved
+    assert data["solver"]["tolerance"] == scene.solver.tolerance
+    assert Scene.from_dict(data) == scene
+    assert Scene.from_dict(json.loads(json.dumps(data))) == scene
+    assert loads_scene(scene.to_toml()) == scene
+
+
+def test_direct_construction_applies_accuracy_presets():
+    from gridfold.scene.schema import GRID_PRESETS, Geometry, Grid, Growth, Run
+
+    scene = Scene(
+        geometry=Geometry(kind="rectangle"),
+        growth=Growth(gamma_g=2.5e-3),
+        run=Run(tau_end=0.035),
+        grid=Grid(preset="quick"),
+    )
+    assert scene.grid.cells_per_thickness == GRID_PRESETS["quick"]["cells_per_thickness"]
+    assert scene.solver.tolerance is not None
+
+
+def test_unknown_accuracy_preset_is_rejected():
+    with pytest.raises(SceneError) as err:
+        loads_scene(MINIMAL, ["grid.preset='fast'"])
+    assert err.value.path == "grid.preset"
+    assert "quick" in str(err.value)

@@ -25,8 +25,10 @@ __all__ = [
     "CURVED_KINDS",
     "EFFECTS",
     "GEOMETRY_KINDS",
+    "GRID_PRESETS",
     "SECTIONS",
     "SECTION_ORDER",
+    "SOLVER_PRESETS",
     "BandImperfection",
     "CortexGrowthPattern",
     "Effect",
@@ -192,13 +194,37 @@ class Geometry:
         return self.kind in CURVED_KINDS
 
 
+#: What ``[grid] preset`` supplies, for keys the scene leaves out (or null). Measured by
+#: benchmarks/accuracy_cost.py (docs/accuracy-cost.md) on the paper's rectangle: λ (sulci
+#: located between nodes) within 10 % ("quick"), 3 % ("default") and 1 % ("publication") of
+#: the converged value; the node-based λ that measure_folds reports misses 3 % at "default".
+GRID_PRESETS: dict[str, dict[str, Any]] = {
+    "quick": {"cells_per_thickness": 2},
+    "default": {"cells_per_thickness": 4},
+    "publication": {"cells_per_thickness": 8},
+}
+#: What ``[solver] preset`` supplies, for keys the scene leaves out (or null).
+SOLVER_PRESETS: dict[str, dict[str, Any]] = {
+    "quick": {"tolerance": 3e-3},
+    "default": {"tolerance": 1e-3},
+    "publication": {"tolerance": 3e-4},
+}
+
+
 @dataclass(frozen=True)
 class Grid:
     """[grid]: resolution of the structured grid."""
 
     section: ClassVar[str] = "grid"
-    cells_per_thickness: int = _key(
-        "cells across the cortex; sets the resolution everywhere", 4, ge=1
+    preset: Literal["quick", "default", "publication"] = _key(
+        "accuracy preset (GRID_PRESETS): supplies the keys of this section that the scene "
+        "does not set (docs/accuracy-cost.md)",
+        "default",
+    )
+    cells_per_thickness: int | None = _key(
+        "cells across the cortex; sets the resolution everywhere (null: from grid.preset)",
+        None,
+        ge=1,
     )
     grading: float = _key("geometric growth factor of cell size with depth in the core", 1.1, ge=1)
     aspect_ratio: float = _key("tangential/radial size of the cortex cells", 1.0, gt=0)
@@ -326,7 +352,14 @@ class Solver:
     stepper: Literal["implicit-growth", "runge-kutta"] = _key(
         "time stepper for the growth ODEs", "implicit-growth"
     )
-    tolerance: float = _key("local error per step in log G (adaptive steps)", 1e-3, gt=0)
+    preset: Literal["quick", "default", "publication"] = _key(
+        "accuracy preset (SOLVER_PRESETS): supplies the keys of this section that the scene "
+        "does not set (docs/accuracy-cost.md)",
+        "default",
+    )
+    tolerance: float | None = _key(
+        "local error per step in log G (adaptive steps; null: from solver.preset)", None, gt=0
+    )
     dt_initial: float = _key("first step in τ", 1e-3, gt=0)
     dt_max: float = _key("largest step in τ", 0.05, gt=0)
     newton_tol: float = _key("Newton tolerance of the equilibrium solve", 1e-9, gt=0)
@@ -383,6 +416,8 @@ SECTION_ORDER = (
     "run",
     "output",
 )
+#: The accuracy presets of the sections that have a ``preset`` key.
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {"grid": GRID_PRESETS, "solver": SOLVER_PRESETS}
 _SCALAR_TYPES = {float: "float", int: "int", str: "str", bool: "bool"}
 _SPECS: dict[type, dict[str, KeySpec]] = {}
 

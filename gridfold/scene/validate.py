@@ -16,6 +16,7 @@ from typing import Any
 from .schema import (
     CURVED_KINDS,
     EFFECTS,
+    PRESETS,
     SECTION_ORDER,
     SECTIONS,
     KeySpec,
@@ -205,6 +206,10 @@ def resolve(data: Any, source: str = "") -> dict[str, Any]:
         if name == "effects":
             continue
         out[name] = check.table(name, data.get(name, {}), SECTIONS[name])
+        if name in PRESETS:  # explicit keys win; the preset fills the others
+            for key, value in PRESETS[name][out[name]["preset"]].items():
+                if out[name][key] is None:
+                    out[name][key] = value
     out["effects"] = _effects(check, data.get("effects", []))
     _fit(check, data, out)
     return {name: out[name] for name in SECTION_ORDER}
