@@ -61,6 +61,19 @@ def _elliptic_frame(sin, cos, a, b):
     return normal, tangent
 
 
+def _set_semi_axes(mapping, a, b, theta_end: float, extent: str) -> None:
+    """Store and check the semi-axes, the theta extent and r_in > 0 of a curved mapping."""
+    mapping.a, mapping.b = float(a), float(b)
+    if not (mapping.a > 0 and mapping.b > 0):
+        msg = f"semi-axes must be > 0, got a={a!r}, b={b!r}"
+        raise ValueError(msg)
+    t = mapping.tangential_nodes
+    if abs(t[0]) > 1e-14 or abs(t[-1] - theta_end) > 1e-12:
+        raise ValueError(f"theta nodes of {extent}")
+    if not mapping.radial_nodes[0] > 0:
+        raise ValueError("the inner radius r_in must be > 0")
+
+
 class EllipticAnnulusMapping(TensorMapping):
     """Elliptic cross-section (plane strain): ``x = A r cos theta, y = B r sin theta``.
 
@@ -82,15 +95,7 @@ class EllipticAnnulusMapping(TensorMapping):
 
     def __init__(self, tangential_nodes, radial_nodes, cortex_cells: int, *, a=1.2, b=1.0):
         super().__init__(tangential_nodes, radial_nodes, cortex_cells, periodic=True)
-        self.a, self.b = float(a), float(b)
-        if not (self.a > 0 and self.b > 0):
-            msg = f"semi-axes must be > 0, got a={a!r}, b={b!r}"
-            raise ValueError(msg)
-        t = self.tangential_nodes
-        if abs(t[0]) > 1e-14 or abs(t[-1] - 2 * np.pi) > 1e-12:
-            raise ValueError("theta nodes of the ellipse must run from 0 to 2 pi")
-        if not self.radial_nodes[0] > 0:
-            raise ValueError("the inner radius r_in must be > 0")
+        _set_semi_axes(self, a, b, 2 * np.pi, "the ellipse must run from 0 to 2 pi")
 
     def position(self, t, r):
         sin, cos = _sin_cos(t)
@@ -140,15 +145,7 @@ class MeridianMapping(TensorMapping):
 
     def __init__(self, tangential_nodes, radial_nodes, cortex_cells: int, *, a=1.2, b=1.0):
         super().__init__(tangential_nodes, radial_nodes, cortex_cells, axisymmetric=True)
-        self.a, self.b = float(a), float(b)
-        if not (self.a > 0 and self.b > 0):
-            msg = f"semi-axes must be > 0, got a={a!r}, b={b!r}"
-            raise ValueError(msg)
-        t = self.tangential_nodes
-        if abs(t[0]) > 1e-14 or abs(t[-1] - np.pi) > 1e-12:
-            raise ValueError("theta nodes of the meridian must run from 0 to pi")
-        if not self.radial_nodes[0] > 0:
-            raise ValueError("the inner radius r_in must be > 0")
+        _set_semi_axes(self, a, b, np.pi, "the meridian must run from 0 to pi")
 
     def position(self, t, r):
         sin, cos = _sin_cos(t)
