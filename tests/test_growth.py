@@ -121,6 +121,38 @@ def test_band_imperfection_acts_in_the_band_while_it_lasts():
     assert model.breakpoints() == [0.01]
 
 
+@pytest.mark.parametrize(
+    "effect",
+    [
+        BandImperfection(half_width=0.1, duration=0.01),
+        HarmonicPerturbation(amplitude=10, mode=3, duration=0.01),
+        RandomPerturbation(amplitude=50, seed=3, duration=0.01),
+    ],
+)
+@pytest.mark.parametrize("interval", [(0.0, 0.004), (0.003, 0.008), (0.006, 0.013), (0.01, 0.02)])
+def test_source_integral_is_exact_over_a_step(effect, interval):
+    """A backward-Euler step sees the integral of S over the step, not dtau S(tau_end): the
+    seed (and so the onset) must not depend on the step size. Checked against quadrature,
+    including a step across the switch-off."""
+    model = _model([effect])
+    start, end = interval
+    taus = np.linspace(start, end, 4001)
+    samples = [model.radial_source(t) for t in taus]
+    samples = np.array([np.zeros(model.grid.n_cells) if s is None else s for s in samples])
+    quadrature = np.trapezoid(samples, taus, axis=0)
+    exact = model.radial_source_integral(start, end)
+    if start >= effect.duration:
+        assert exact is None
+        return
+    # trapezoid of a linear ramp is exact up to the one interval cut by the switch-off
+    scale = np.abs(samples).max() * (end - start)
+    np.testing.assert_allclose(exact, quadrature, atol=scale * 2 / 4000, rtol=0)
+    op = HyperelasticOperator(model.grid, model.material, rectangle_conditions())
+    step = ImplicitGrowthStep(op, model)
+    step.prepare(np.zeros((model.grid.n_cells, 2)), end, end - start)
+    np.testing.assert_allclose(step._source_cells, exact, rtol=1e-12)
+
+
 @pytest.mark.parametrize("seed", [0, 7])
 def test_random_perturbation_is_reproducible(seed):
     a = _model([RandomPerturbation(amplitude=50, seed=seed)]).radial_source(0.05)

@@ -45,6 +45,10 @@ class Effect:
     def radial_source(self, tau: float) -> np.ndarray | None:
         return None
 
+    def radial_source_integral(self, tau_start: float, tau_end: float) -> np.ndarray | None:
+        """The integral of :meth:`radial_source` over [tau_start, tau_end], or None."""
+        return None
+
     def tangential_target(self, tau: float) -> np.ndarray | None:
         return None
 
@@ -56,8 +60,31 @@ class Effect:
         return ()
 
 
+class RampedSource(Effect):
+    """A source S = tau * shape per cell while tau < duration (eqs 13, 15).
+
+    Subclasses set ``duration`` and, in :meth:`bind`, ``_shape`` (amplitude included).
+    """
+
+    duration: float
+
+    def radial_source(self, tau):
+        return tau * self._shape if tau < self.duration else None
+
+    def radial_source_integral(self, tau_start, tau_end):
+        # exact: a step that ends at tau_end does not see the ramp as the constant S(tau_end),
+        # which would make the seed, and so the onset, depend on the step size
+        start, end = min(tau_start, self.duration), min(tau_end, self.duration)
+        if end <= start:
+            return None
+        return 0.5 * (end**2 - start**2) * self._shape
+
+    def breakpoints(self):
+        return (self.duration,)
+
+
 @dataclass
-class BandImperfection(Effect):
+class BandImperfection(RampedSource):
     """Eq 13: S = amplitude tau in the core band |x| < half_width while tau < duration.
 
     ``amplitude`` defaults to 1/Gamma_G as in eq 13; on curved grids the band is
@@ -72,18 +99,12 @@ class BandImperfection(Effect):
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates
         inside = np.abs(grid.mapping.band_coordinate(t)) < self.half_width
-        self._mask = (inside & (grid.cell_material != CORTEX)).astype(float)
-        self._amplitude = 1.0 / gamma_g if self.amplitude is None else self.amplitude
-
-    def radial_source(self, tau):
-        return self._amplitude * tau * self._mask if tau < self.duration else None
-
-    def breakpoints(self):
-        return (self.duration,)
+        amplitude = 1.0 / gamma_g if self.amplitude is None else self.amplitude
+        self._shape = amplitude * (inside & (grid.cell_material != CORTEX))
 
 
 @dataclass
-class HarmonicPerturbation(Effect):
+class HarmonicPerturbation(RampedSource):
     """Eq 15: S = amplitude tau cos(mode theta) in the core while tau < duration."""
 
     type: ClassVar[str] = "harmonic_perturbation"
@@ -94,17 +115,11 @@ class HarmonicPerturbation(Effect):
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates
         core = grid.cell_material != CORTEX
-        self._shape = np.where(core, np.cos(self.mode * grid.mapping.angle(t)), 0.0)
-
-    def radial_source(self, tau):
-        return self.amplitude * tau * self._shape if tau < self.duration else None
-
-    def breakpoints(self):
-        return (self.duration,)
+        self._shape = self.amplitude * np.where(core, np.cos(self.mode * grid.mapping.angle(t)), 0.0)
 
 
 @dataclass
-class RandomPerturbation(Effect):
+class RandomPerturbation(RampedSource):
     """Eq 15: S = amplitude tau xi in the core while tau < duration.
 
     xi is uniform in [-1, 1], independent per cell, drawn from ``numpy.random.default_rng(seed)``
@@ -119,13 +134,7 @@ class RandomPerturbation(Effect):
 
     def bind(self, grid, gamma_g, beta):
         xi = np.random.default_rng(self.seed).uniform(-1.0, 1.0, grid.n_cells)
-        self._shape = np.where(grid.cell_material != CORTEX, xi, 0.0)
-
-    def radial_source(self, tau):
-        return self.amplitude * tau * self._shape if tau < self.duration else None
-
-    def breakpoints(self):
-        return (self.duration,)
+        self._shape = self.amplitude * np.where(grid.cell_material != CORTEX, xi, 0.0)
 
 
 @dataclass

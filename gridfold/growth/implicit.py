@@ -100,9 +100,9 @@ class ImplicitGrowthStep:
         self.g_local[~self.growing, 1] = np.log(growth_t[~self.growing])
         self.op.growth_r, self.op.growth_t = growth_r, growth_t
         target_t = model.tangential_target(tau_next)
-        source = model.radial_source(tau_next)
+        source = model.radial_source_integral(tau_next - dtau, tau_next)
         self._target_t_cells = _EMPTY if target_t is None else np.ascontiguousarray(target_t)
-        self._source_cells = _EMPTY if source is None else np.ascontiguousarray(source * dtau)
+        self._source_cells = _EMPTY if source is None else np.ascontiguousarray(source)
 
     def _run(self, u, want_hess):
         op = self.op

@@ -93,6 +93,15 @@ class GrowthModel:
                 total = source if total is None else total + source
         return total
 
+    def radial_source_integral(self, tau_start: float, tau_end: float) -> np.ndarray | None:
+        """Sum of the sources integrated exactly over [tau_start, tau_end], or None."""
+        total = None
+        for effect in self._sources:
+            source = effect.radial_source_integral(tau_start, tau_end)
+            if source is not None:
+                total = source if total is None else total + source
+        return total
+
     def tangential_target(self, tau: float) -> np.ndarray | None:
         """Per-cell target sigma_bar_t0 (eq 14) added to the law's constant, or None."""
         if not self._targets:
