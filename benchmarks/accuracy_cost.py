@@ -5,10 +5,9 @@ figure 7 row 2 ellipse (Γ_G = 0.2, run to τ = 0.3), every run is a separate ``
 process timed by ``/usr/bin/time`` (wall time and peak resident memory of the process). For
 each run it records the solver's wall time, the equilibrium solves, the Newton iterations and:
 
-- λ: the spacing of the two sulci nearest the centre as ``gridfold run`` reports it (node
-  resolution, h/N on the surface), the same spacing with each sulcus located to sub-node
-  accuracy by a parabola through the three surface nodes around the minimum, and the FFT
-  wavelength;
+- λ: the spacing of the two sulci nearest the centre as ``gridfold run`` reports it (each
+  sulcus located between the surface nodes, at the vertex of a parabola through the three
+  nodes around the minimum), and the FFT wavelength;
 - τ at fold amplitude 0.1 h (``tau_onset``) and, on the rectangle, at 0.5 h (interpolated in
   the recorded history);
 - the surface profile: the outward deflection of the final state against the reference
@@ -45,10 +44,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import h5py
 import numpy as np
 from scipy.optimize import brentq
-from scipy.signal import find_peaks
 
 from gridfold.analysis import surface_deflection
-from gridfold.analysis.surface import surface_coordinate
 from gridfold.scene import Scene
 from gridfold.scene.build import build_setup
 
@@ -132,29 +129,6 @@ def passage(taus, values, threshold: float) -> float | None:
     return float(t0 + (threshold - v0) * (t1 - t0) / (v1 - v0))
 
 
-def subnode_spacing(along: np.ndarray, deflection: np.ndarray, h: float, periodic: bool):
-    """Spacing of the two sulci nearest the centre, each at the vertex of a parabola through
-    the three nodes around the deflection minimum (as ``measure_folds`` picks them)."""
-    sulci = find_peaks(-deflection, prominence=0.05 * h)[0]
-    if len(sulci) < 2:
-        return None
-    centre = 0.5 * (along[0] + along[-1])
-    order = sulci[np.argsort(np.abs(along[sulci] - centre))]
-    left = [s for s in order if along[s] <= centre]
-    right = [s for s in order if along[s] > centre]
-    pair = (left[0], right[0]) if left and right else (order[0], order[1])
-
-    def vertex(i: int) -> float:
-        if i == 0 or i == len(along) - 1:
-            return float(along[i])
-        x, y = along[i - 1 : i + 2], deflection[i - 1 : i + 2]
-        a, b, _ = np.polyfit(x - x[1], y, 2)
-        return float(x[1] - b / (2 * a)) if a > 0 else float(x[1])
-
-    del periodic
-    return abs(vertex(pair[1]) - vertex(pair[0]))
-
-
 def measure(run: dict) -> dict:
     """Quantities compared between runs, from a run's outputs."""
     summary = run["summary"]
@@ -171,14 +145,10 @@ def measure(run: dict) -> dict:
         coordinate = reference[:, 0]
     else:
         coordinate = np.arctan2(reference[:, 1], reference[:, 0])
-    along = surface_coordinate(grid, positions)
     hist = run["history"]
     amp = np.asarray(hist["fold_amplitude"], float)  # in units of h
     return {
         "wavelength_spacing_h": summary["wavelength_over_thickness"],
-        "wavelength_subnode_h": (
-            None if (s := subnode_spacing(along, deflection, h, grid.periodic)) is None else s / h
-        ),
         "wavelength_fft_h": (
             None if summary["wavelength_fft"] is None else summary["wavelength_fft"] / h
         ),
@@ -229,7 +199,7 @@ def richardson(ns, qs) -> dict | None:
     return {"order": float(p), "extrapolated": float(q3 - c * n3**-p)}
 
 
-QUANTITIES = ["wavelength_spacing_h", "wavelength_subnode_h", "wavelength_fft_h", "tau_onset"]
+QUANTITIES = ["wavelength_spacing_h", "wavelength_fft_h", "tau_onset"]
 
 
 def rel(a, b):
@@ -316,18 +286,18 @@ def pct(v):
 def table(result: dict) -> str:
     head = (
         "| N | tol | dofs | solver s | process s | MB | solves | Newton | λ/h (spacing) "
-        "| λ/h (sub-node) | λ/h (FFT) | err λ sub-node | err λ FFT | τ onset | err τ onset "
+        "| λ/h (FFT) | err λ spacing | err λ FFT | τ onset | err τ onset "
         "| τ(0.5h) err | profile err | shape err |"
     )
-    lines = [head, "|" + "---|" * 18]
+    lines = [head, "|" + "---|" * 17]
     for r in sorted(result["rows"], key=lambda r: (r["tolerance"] != DEFAULT_TOLERANCE, r["N"])):
         mark = " (ref)" if r["is_reference"] else ""
         lines.append(
             f"| {r['N']}{mark} | {r['tolerance']:g} | {r['dofs']} | {r['solver_wall_s']:.1f} "
             f"| {r['process_wall_s']:.1f} | {r['peak_rss_mb']:.0f} | {r['equilibrium_solves']} "
             f"| {r['newton_iterations']} | {fmt(r['wavelength_spacing_h'], '.3f')} "
-            f"| {fmt(r['wavelength_subnode_h'], '.3f')} | {fmt(r['wavelength_fft_h'], '.3f')} "
-            f"| {pct(r['wavelength_subnode_h_error'])} | {pct(r['wavelength_fft_h_error'])} "
+            f"| {fmt(r['wavelength_fft_h'], '.3f')} "
+            f"| {pct(r['wavelength_spacing_h_error'])} | {pct(r['wavelength_fft_h_error'])} "
             f"| {fmt(r['tau_onset'], '.4f')} | {pct(r['tau_onset_error'])} "
             f"| {pct(r['tau_half_error'])} | {pct(r['profile_error'])} "
             f"| {pct(r['shape_error'])} |"
@@ -345,8 +315,8 @@ def plot(results: list[dict], path: str) -> None:
     for ax, res in zip(axes[0], results, strict=True):
         rows = [r for r in res["rows"] if not r["is_reference"]]
         for key, label, marker in [
-            ("wavelength_subnode_h_error", "λ (sub-node sulcus spacing)", "o"),
-            ("wavelength_spacing_h_error", "λ as gridfold reports it (node spacing)", "x"),
+            ("wavelength_spacing_h_error", "λ (sulcus spacing, as gridfold reports it)", "o"),
+            ("wavelength_fft_h_error", "λ (FFT)", "x"),
             ("tau_onset_error", "τ onset (0.1 h)", "s"),
             ("profile_error", "surface profile (RMS / peak)", "^"),
         ]:

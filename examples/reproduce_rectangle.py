@@ -18,8 +18,6 @@ Run: python examples/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--set KEY
 
 import argparse
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 from matplotlib.figure import Figure
@@ -30,6 +28,7 @@ from gridfold.plots import plot_panels
 from gridfold.plots.theory import plot_wavelength_curves
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
+from gridfold.simulation.batch import run_preset
 
 FIG2 = ["fig2_row1", "fig2_row2", "fig2_row3", "fig2_row4"]
 FIG5 = ["fig5_row1", "fig5_row2", "fig5_row3", "fig5_row4"]
@@ -43,36 +42,13 @@ parser.add_argument("--set", action="append", default=[], help="override for eve
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
-common = ["--set", "output.paraview=false"]
-for value in args.set + (["grid.cells_per_thickness=2"] if args.quick else []):
-    common += ["--set", value]
+common = ["output.paraview=false", *args.set]
+common += ["grid.cells_per_thickness=2"] if args.quick else []
 
 
 def run(name, extra=(), label=None):
     """Run preset ``name`` (with ``extra`` overrides) into runs/label unless it is done."""
-    out = runs / (label or name)
-    overrides = [*common, *extra]
-    # as summary.json stores it (JSON turns tuples into lists)
-    wanted = json.loads(json.dumps(load_scene(name, overrides[1::2]).to_dict()))
-    summary_path = out / "summary.json"
-    if summary_path.exists():
-        summary = json.loads(summary_path.read_text())
-        if summary["scene"] == wanted and not summary.get("interrupted"):
-            return summary
-    command = [
-        sys.executable,
-        "-m",
-        "gridfold.cli",
-        "run",
-        name,
-        "--out",
-        str(out),
-        "--no-progress",
-        *overrides,
-    ]
-    print("$", " ".join(command[2:]), flush=True)
-    subprocess.run(command, check=False)
-    return json.loads(summary_path.read_text())
+    return run_preset(name, runs / (label or name), [*common, *extra])
 
 
 def tau_at(folder, amplitude):
@@ -162,7 +138,7 @@ if not args.quick:
     ]
     for cells in (2, 4, 8):
         label = f"fig2_row2_n{cells}"
-        summary = run("fig2_row2", ["--set", f"grid.cells_per_thickness={cells}"], label)
+        summary = run("fig2_row2", [f"grid.cells_per_thickness={cells}"], label)
         lines.append(
             f"| {cells} | {fmt(summary['wavelength_over_thickness'], '.4g')} | "
             f"{fmt(summary['tau_onset'], '.4f')} | {fmt(tau_at(runs / label, 1.0), '.4f')} "
@@ -179,7 +155,7 @@ if not args.quick:
         amplitude = factor / 2.5e-3
         summary = run(
             "fig2_row2",
-            ["--set", f"effects.0.amplitude={amplitude:g}", "--set", "grid.cells_per_thickness=3"],
+            [f"effects.0.amplitude={amplitude:g}", "grid.cells_per_thickness=3"],
             label,
         )
         lines.append(

@@ -76,7 +76,8 @@ def _run(args: argparse.Namespace) -> int:
     if not result.converged:
         print(
             f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}\n"
-            f"the last good state is in {out / 'checkpoint.npz'}",
+            f"the last good state is in {out / 'checkpoint.npz'} and ends fields.h5"
+            + "".join(f", {p.name}" for p in written),
             file=sys.stderr,
         )
         return 1

@@ -7,7 +7,9 @@ from gridfold.analysis.folds import measure_folds
 from gridfold.analysis.onset import first_passage
 from gridfold.analysis.stability import zero_crossing
 from gridfold.analysis.stress_patterns import stress_pattern
+from gridfold.analysis.surface import surface_length
 from gridfold.grids import rectangle_grid
+from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
 from gridfold.growth import BandImperfection, GrowthLaw, TargetStressTracking
 from gridfold.mechanics import Material, rectangle_conditions
 from gridfold.simulation import GrowthSetup, RunSettings, run_growth
@@ -39,6 +41,49 @@ def test_wavelength_and_folds_of_a_cosine_surface(wavelength):
     # arc length of a small cosine: L (1 + (pi a k)^2 ...) over the hull length L
     k = 2 * np.pi / wavelength
     assert folds.gyrification_index == pytest.approx(1 + (0.01 * k) ** 2 / 4, rel=2e-2)
+
+
+@pytest.mark.parametrize("phase", [0.13, 0.37, 0.5])
+@pytest.mark.parametrize("wavelength", [0.23, 0.4])
+def test_sulci_are_located_between_the_nodes(wavelength, phase):
+    """Sulci off the nodes: the spacing is that of the cosine, not rounded to the node
+    spacing (0.025 here, up to 6 % of lambda); the parabola's error is O((dx/lambda)^2)."""
+    grid = rectangle_grid(cells_per_thickness=2)
+    x = grid.node_positions.copy()
+    top = grid.surface_nodes
+    x[top, 1] += 0.01 * np.cos(2 * np.pi * (x[top, 0] / wavelength + phase))
+    folds = measure_folds(grid, x, H_CORTEX)
+    dx = np.diff(x[top, 0]).max()
+    assert folds.wavelength_spacing == pytest.approx(wavelength, rel=(dx / wavelength) ** 2)
+    assert folds.wavelength_mean == pytest.approx(wavelength, rel=(dx / wavelength) ** 2)
+
+
+@pytest.mark.parametrize("kind", ["ellipse", "ellipsoid"])
+@pytest.mark.parametrize("mode", [8, 20])
+def test_folds_on_a_curved_surface(kind, mode):
+    """A wavy ellipse (or meridian): ``mode`` gyri around the section (on the meridian, theta
+    in [0, pi], with gyri at both poles: mode/2 - 1 inside, mirrored, plus the two poles),
+    their mean spacing, and a gyrification index above 1 that is exactly 1 on the smooth body
+    (the closed convex hull, mirrored on the meridian)."""
+    builder = ellipse_grid if kind == "ellipse" else ellipsoid_grid
+    grid = builder(cells_per_thickness=1, inner_radius=0.6)
+    smooth = measure_folds(grid, grid.node_positions, H_CORTEX)
+    assert smooth.n_folds == 0 and smooth.gyrification_index == pytest.approx(1.0, abs=1e-12)
+    x = grid.node_positions.copy()
+    top = grid.surface_nodes
+    theta = grid.mapping.tangential_nodes[: len(top)]
+    e_r, _ = grid.mapping.frame(theta, np.ones(len(top)))
+    x[top] += 0.03 * np.cos(mode * theta)[:, None] * e_r  # not convex: a k^2 > curvature
+    folds = measure_folds(grid, x, H_CORTEX)
+    assert folds.n_folds == mode  # around the whole section
+    sulci = mode if grid.periodic else mode // 2
+    expected = (
+        surface_length(grid, x) / sulci
+        if grid.periodic
+        else (surface_length(grid, x) * (1 - 1 / sulci)) / (sulci - 1)
+    )
+    assert folds.wavelength_mean == pytest.approx(expected, rel=0.05)  # arc ~ uniform in theta
+    assert folds.gyrification_index > 1.0
 
 
 def test_flat_surface_has_no_folds():

@@ -55,7 +55,7 @@ def test_an_absent_effect_is_never_constructed(absent, monkeypatch):
     step.prepare(np.zeros((setup.grid.n_cells, 2)), 0.005, 0.005)
     assert step._target_t_cells.size == 0
     if absent == "band_imperfection":
-        assert step._source_cells.size == 0
+        assert step.source_increment.size == 0
     # the patch is live: asking for the effect does construct it
     with pytest.raises(AssertionError, match="was constructed"):
         build_effects(load_scene("fig5_row2" if absent != "harmonic_perturbation" else "fig7_row2"))

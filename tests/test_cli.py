@@ -45,6 +45,8 @@ SUMMARY_KEYS = {
     "gridfold_version",
     "wavelength_spacing",
     "wavelength_fft",
+    "wavelength_mean",
+    "folds_per_radian",
 }
 
 

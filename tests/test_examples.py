@@ -12,6 +12,7 @@ EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.py"))
 FAST = {"cantilever_locking.py"}
 ARGS = {
     "reproduce_rectangle.py": ["--quick", "--runs", "runs", "--docs", "docs"],
+    "reproduce_curved.py": ["--quick", "--runs", "runs", "--docs", "docs"],
     "cross_validate_fipy.py": ["--quick"],
 }
 

@@ -107,7 +107,7 @@ def test_absent_effects_build_nothing():
     op = HyperelasticOperator(model.grid, model.material, rectangle_conditions())
     step = ImplicitGrowthStep(op, model)
     step.prepare(np.zeros((model.grid.n_cells, 2)), 0.01, 0.01)
-    assert step._source_cells.size == 0 and step._target_t_cells.size == 0
+    assert step.source_increment.size == 0 and step._target_t_cells.size == 0
 
 
 def test_band_imperfection_acts_in_the_band_while_it_lasts():
@@ -150,7 +150,7 @@ def test_source_integral_is_exact_over_a_step(effect, interval):
     op = HyperelasticOperator(model.grid, model.material, rectangle_conditions())
     step = ImplicitGrowthStep(op, model)
     step.prepare(np.zeros((model.grid.n_cells, 2)), end, end - start)
-    np.testing.assert_allclose(step._source_cells, exact, rtol=1e-12)
+    np.testing.assert_allclose(step.source_increment, exact, rtol=1e-12)
 
 
 @pytest.mark.parametrize("seed", [0, 7])

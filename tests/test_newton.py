@@ -80,3 +80,43 @@ def test_linear_solvers_solve_the_tangent(name, rng):
     rhs = rng.standard_normal(op.n_free)
     x = solver.solve(rhs)
     assert np.linalg.norm(matrix @ x - rhs) <= 1e-8 * np.linalg.norm(rhs)
+
+
+@pytest.mark.parametrize("bulk_ratio", [10.0, 1e3])
+def test_modified_newton_reuses_the_factorisation_and_reaches_the_same_state(bulk_ratio):
+    """Continuation tau = 0.03 -> 0.04 -> 0.05 on one operator: with reuse_factorization the
+    later solves factorise less often than they iterate, converge to the same states as full
+    Newton (to the solve tolerance), and every kept-factorisation step contracted the
+    residual at least reuse_contraction-fold."""
+    op = _grown_rectangle(bulk_ratio, tau=0.03)
+    full, modified = NewtonSolver(residual_tol=1e-11), NewtonSolver(
+        residual_tol=1e-11, reuse_factorization=True
+    )
+    u_full = u_mod = op.free_vector(op.grid.node_positions)
+    reports = []
+    for tau in (0.03, 0.04, 0.05):
+        op.set_growth(1.0, _grown_rectangle(bulk_ratio, tau).growth_t)
+        u_full, _ = full.solve(op, u_full)
+        u_mod, report = modified.solve(op, u_mod)
+        reports.append(report)
+        scale = np.abs(u_full - op.free_vector(op.grid.node_positions)).max()
+        np.testing.assert_allclose(u_mod, u_full, atol=1e-7 * scale)
+    later = reports[1:]
+    assert sum(r.factorizations for r in later) < sum(r.iterations for r in later)
+    for report in later:
+        norms = np.array(report.residual_norms)
+        stale = np.array(report.step_lengths) == 1.0
+        assert report.converged and np.all(norms[1:][stale] <= 0.25 * norms[:-1][stale] + 1e-300)
+
+
+def test_a_kept_factorisation_is_not_used_for_another_problem():
+    first, second = _grown_rectangle(tau=0.03), _grown_rectangle(tau=0.04)
+    solver = NewtonSolver(reuse_factorization=True)
+    solver.solve(first, first.free_vector(first.grid.node_positions))
+    _, report = solver.solve(second, second.free_vector(second.grid.node_positions))
+    assert report.factorizations >= 1  # it factorised its own tangent before reusing
+    hard = _grown_rectangle(1e3, tau=0.4)
+    solver.max_iterations = 1
+    with pytest.raises(ConvergenceError):
+        solver.solve(hard, hard.free_vector(hard.grid.node_positions))
+    assert solver._factorized_for is None  # a failed solve keeps no factorisation

@@ -124,3 +124,64 @@ def test_wrong_grid_is_rejected(run, tmp_path):
     other = rectangle_grid(length=0.4, core_depth=0.5, cortex_thickness=0.05, cells_per_thickness=2)
     with pytest.raises(ValueError, match="does not match"):
         plot_panels(run_dir, other, path=tmp_path / "x.png")
+
+
+# --- rows like the paper's figures 6-11 ---------------------------------------------------
+@pytest.fixture(scope="module")
+def ellipsoid_run(tmp_path_factory):
+    from gridfold.scene import load_scene
+    from gridfold.simulation.scene_run import run_scene
+
+    out = tmp_path_factory.mktemp("ellipsoid")
+    overrides = [
+        "grid.cells_per_thickness=1",
+        "geometry.inner_radius=0.6",
+        "run.tau_end=0.12",
+        "output.paraview=false",
+        "output.figures=false",
+    ]
+    _, _, setup, _ = run_scene(load_scene("fig11_row2", overrides), out, progress=False)
+    return out, setup.grid
+
+
+def test_figure_rows_mirror_sections_and_colour_the_revolved_surface(ellipsoid_run, tmp_path):
+    from matplotlib import colormaps
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from gridfold.plots import RunFields
+    from gridfold.plots.figure_rows import Row, plot_figure_rows, surface_cells
+
+    run_dir, grid = ellipsoid_run
+    path = tmp_path / "rows.png"
+    rows = [Row(run_dir, grid, "a"), Row(run_dir, grid, "b", tau=0.1)]
+    fig = plot_figure_rows(rows, ["G_t@0.1", "G_r", "sigma_rr@3d"], path, dpi=60)
+    _pixels(path)
+    assert len(fig.axes) == 2 * 3 * 2  # 6 panels, each with its colour bar
+    sections = [c for ax in fig.axes for c in ax.collections if type(c) is PolyCollection]
+    assert len(sections) == 4 and all(len(c.get_array()) == 2 * grid.n_cells for c in sections)
+    fields = RunFields.read(run_dir)
+    # row a: G_t at tau = 0.1 in column 1, G_r of the last state in column 2
+    np.testing.assert_array_equal(sections[0].get_array()[: grid.n_cells], fields.field(0, "G_t"))
+    np.testing.assert_array_equal(sections[1].get_array()[: grid.n_cells], fields.field(1, "G_r"))
+    surfaces = [c for ax in fig.axes for c in ax.collections if isinstance(c, Poly3DCollection)]
+    assert len(surfaces) == 2
+    values = fields.field(1, "sigma_rr")[surface_cells(grid)]
+    m = np.abs(values).max()
+    expected = colormaps["RdBu_r"]((values + m) / (2 * m))
+    faces = surfaces[0].get_facecolors()
+    assert len(faces) % len(values) == 0  # bands of equal azimuthal patches
+    # the patches are depth-sorted when drawn: compare the sets of colours
+    np.testing.assert_allclose(
+        np.unique(faces[:, :3].round(6), axis=0), np.unique(expected[:, :3].round(6), axis=0)
+    )
+    assert np.ptp(faces[:, 0]) > 0  # not one colour
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"), [("G_x", "field must be"), ("G_r@late", "a tau or '3d'")]
+)
+def test_figure_row_column_specs_are_checked(spec, message):
+    from gridfold.plots.figure_rows import Column
+
+    with pytest.raises(ValueError, match=message):
+        Column.parse(spec)

@@ -380,6 +380,12 @@ BAD = {
         "0.1",
         "dt_max",
     ),
+    "dt_min > dt_initial": (
+        _with(("solver", "dt_min"), 0.01),
+        "solver.dt_min",
+        "0.01",
+        "dt_initial",
+    ),
     "effects not array": (_with(("effects",), {"type": "x"}), "effects", '"x"', "array"),
 }
 

@@ -108,6 +108,42 @@ def test_resume_without_checkpoint_is_a_clear_error(tmp_path):
         run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "none", resume=True)
 
 
+@pytest.mark.parametrize("fail_at_solve", [4, 7])
+def test_a_run_that_fails_midway_stores_its_last_converged_state(
+    tmp_path, monkeypatch, fail_at_solve
+):
+    """Newton stops converging after some accepted steps (as at a snap): fields.h5 ends with
+    the last converged state at tau_final, the same as the checkpoint, so figures and the
+    summary show where the run stopped."""
+    from gridfold.mechanics.newton import ConvergenceError, NewtonReport, NewtonSolver
+
+    solve, calls = NewtonSolver.solve, {"n": 0}
+
+    def failing(self, problem, u0):
+        calls["n"] += 1
+        if calls["n"] >= fail_at_solve:
+            raise ConvergenceError("forced", NewtonReport(reason="forced"))
+        return solve(self, problem, u0)
+
+    monkeypatch.setattr(NewtonSolver, "solve", failing)
+    grid = rectangle_grid(length=0.4, core_depth=0.3, cortex_thickness=0.05, cells_per_thickness=1)
+    setup = GrowthSetup(
+        grid, Material(1.0, 100.0), GrowthLaw(2.5e-3), [], rectangle_conditions(), 0.05
+    )
+    settings = RunSettings(0.5, progress=False, dt_initial=0.01, dt_min=1e-3)
+    result = run_growth(setup, settings, tmp_path / "fail")
+    assert not result.converged and "dt_min" in result.stop_reason
+    assert 0 < result.tau_final < 0.5
+    with h5py.File(tmp_path / "fail" / "fields.h5") as f:
+        assert f["times"][-1] == pytest.approx(result.tau_final, rel=1e-12)
+        stored = f["displacement"][-1]
+        growth = np.asarray(f["data"][-1]).reshape(5, grid.n_cells)[:2]
+    checkpoint = Checkpoint.load(tmp_path / "fail")
+    np.testing.assert_allclose(growth, np.exp(checkpoint.log_growth).T, rtol=1e-12)
+    assert checkpoint.tau == pytest.approx(result.tau_final, rel=1e-12)
+    np.testing.assert_allclose(stored, result.positions - grid.node_positions, atol=1e-14)
+
+
 def test_failed_run_is_reported_and_keeps_the_last_good_state(tmp_path):
     """A Newton solver that cannot converge: the run ends with converged = False, a reason,
     and the checkpoint of the last accepted step (here the initial state)."""

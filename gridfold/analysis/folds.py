@@ -20,21 +20,31 @@ class FoldMeasures:
     fold_amplitude : float
         Half the peak-to-valley outward deflection (length units).
     wavelength_spacing : float or None
-        Distance between the two sulci (deflection minima) nearest the centre, x = 0 or
-        theta = 0 (where the imperfection of eq 13 starts the first fold); None with fewer
-        than two sulci.
+        Distance along the surface between the two sulci (deflection minima) nearest the
+        middle of the surface (x = 0 on the rectangle, where the imperfection of eq 13 starts
+        the first fold); None with fewer than two sulci. Each sulcus is located between the
+        nodes, at the vertex of the parabola through its node and the two neighbours, so the
+        spacing is not rounded to the node spacing.
+    wavelength_mean : float or None
+        Mean spacing of consecutive sulci over the whole surface (a closed surface: its
+        length over the number of sulci); None with fewer than two sulci on an open one.
     wavelength_fft : float or None
         Surface length over the dominant wavenumber of the deflection (its FFT without the
         mean); None for a flat surface.
     n_folds : int
-        Number of gyri: deflection maxima standing out by at least ``prominence``.
+        Number of gyri: deflection maxima standing out by at least ``prominence``; on the
+        meridian of an axisymmetric body, around its whole section (the meridian and its
+        mirror image, so a gyrus at a pole counts once and the others twice: cos 8 theta
+        gives 8).
     gyrification_index : float
-        Deformed surface length over the length of its convex hull (1 for a flat surface).
+        Deformed surface length over the length of its convex hull (1 for a flat surface);
+        on the meridian of an axisymmetric body, of the section mirrored about the axis.
     """
 
     fold_amplitude: float
     wavelength_spacing: float | None
     wavelength_fft: float | None
+    wavelength_mean: float | None
     n_folds: int
     gyrification_index: float
 
@@ -53,6 +63,32 @@ def _peaks(values: np.ndarray, prominence: float, periodic: bool) -> np.ndarray:
 
 def _arc_length(points: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+
+def _vertex(along: np.ndarray, values: np.ndarray, i: int, length: float | None) -> float:
+    """Position of the extremum near node ``i``: the vertex of the parabola through it and
+    its two neighbours (wrapping around a closed surface of ``length``; an end node of an
+    open surface stays where it is)."""
+    n = len(values)
+    if length is None and (i == 0 or i == n - 1):
+        return float(along[i])
+    j = np.array([i - 1, i, i + 1])
+    s = along[j % n] + length * (j // n) if length is not None else along[j]
+    s = s - s[1]
+    curvature, slope, _ = np.polyfit(s, values[j % n], 2)
+    shift = -slope / (2 * curvature) if curvature != 0 else 0.0
+    return float(along[i] + np.clip(shift, s[0], s[2]))
+
+
+def _closed_hull_gyrification(grid: MaterialGrid, surface: np.ndarray) -> float:
+    """Surface length over hull length of a curved section (closed, or a mirrored meridian)."""
+    from scipy.spatial import ConvexHull
+
+    if grid.periodic:
+        closed = np.vstack([surface, surface[:1]])
+        return _arc_length(closed) / ConvexHull(surface).area  # .area: perimeter in 2D
+    mirrored = np.vstack([surface, surface * [-1.0, 1.0]])
+    return 2 * _arc_length(surface) / ConvexHull(mirrored).area
 
 
 def _upper_hull_length(points: np.ndarray) -> float:
@@ -101,19 +137,29 @@ def measure_folds(
     amplitude = 0.5 * float(np.ptp(deflection))
     h = cortex_thickness
     threshold = prominence * h
-    gyri = _peaks(deflection, threshold, grid.periodic)
+    if grid.mapping.is_flat or grid.periodic:
+        gyri = _peaks(deflection, threshold, grid.periodic)
+    else:  # a meridian: count the gyri of the whole section, theta and 2 pi - theta
+        gyri = _peaks(np.concatenate([deflection, deflection[-2:0:-1]]), threshold, True)
     sulci = _peaks(-deflection, threshold, grid.periodic)
     along = surface_coordinate(grid, positions)
+    length = surface_length(grid, positions) if grid.periodic else None
+    where = np.sort([_vertex(along, deflection, i, length) for i in sulci])
     centre = 0.5 * (along[0] + along[-1])
-    spacing = None
-    if len(sulci) >= 2:
-        order = sulci[np.argsort(np.abs(along[sulci] - centre))]
-        left = [s for s in order if along[s] <= centre]
-        right = [s for s in order if along[s] > centre]
-        if left and right:
-            spacing = float(abs(along[right[0]] - along[left[0]]))
+    spacing = mean = None
+    if len(where) >= 2:
+        order = where[np.argsort(np.abs(where - centre))]
+        left, right = order[order <= centre], order[order > centre]
+        if left.size and right.size:
+            spacing = float(right[0] - left[0])
         else:  # both on one side: the two nearest
-            spacing = float(abs(along[order[1]] - along[order[0]]))
+            spacing = float(abs(order[1] - order[0]))
+        mean = float((where[-1] - where[0]) / (len(where) - 1))
+    if length is not None and len(where) >= 1:
+        mean = length / len(where)
     fft = dominant_wavelength(grid, positions, deflection) if amplitude > 1e-12 * h else None
-    gyrification = _arc_length(surface) / _upper_hull_length(surface)
-    return FoldMeasures(amplitude, spacing, fft, len(gyri), gyrification)
+    if grid.mapping.is_flat:
+        gyrification = _arc_length(surface) / _upper_hull_length(surface)
+    else:
+        gyrification = _closed_hull_gyrification(grid, surface)
+    return FoldMeasures(amplitude, spacing, fft, mean, len(gyri), gyrification)

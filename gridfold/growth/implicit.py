@@ -36,6 +36,12 @@ class ImplicitGrowthStep:
         nothing in the limit viscosity -> 0. A scene chooses it explicitly.
     length : float
         The length of the viscous regularisation (the cortex thickness).
+
+    Attributes
+    ----------
+    source_increment : numpy.ndarray
+        After :meth:`prepare`: the integral of the additive sources (eqs 13, 15) over the
+        step per cell, or an empty array when none acts.
     """
 
     symmetric = False
@@ -102,7 +108,7 @@ class ImplicitGrowthStep:
         target_t = model.tangential_target(tau_next)
         source = model.radial_source_integral(tau_next - dtau, tau_next)
         self._target_t_cells = _EMPTY if target_t is None else np.ascontiguousarray(target_t)
-        self._source_cells = _EMPTY if source is None else np.ascontiguousarray(source)
+        self.source_increment = _EMPTY if source is None else np.ascontiguousarray(source)
 
     def _run(self, u, want_hess):
         op = self.op
@@ -134,7 +140,7 @@ class ImplicitGrowthStep:
             self.model.law.target_radial,
             self.model.law.target_tangential,
             self._target_t_cells,
-            self._source_cells,
+            self.source_increment,
             op.dofs.free_index,
             op.pattern.cell_positions,
             want_hess,

@@ -108,8 +108,9 @@ class GrowthModel:
             return None
         return self.law.target_tangential + sum(e.tangential_target(tau) for e in self._targets)
 
-    def growth_rate(self, tau, sigma_rr, sigma_tt, growth_r, growth_t):
-        """dG_r/dtau, dG_t/dtau of every cell (eqs 9, 10, 13-16), for explicit steppers."""
+    def growth_rate(self, tau, sigma_rr, sigma_tt, growth_r, growth_t, include_sources=True):
+        """dG_r/dtau, dG_t/dtau of every cell (eqs 9, 10, 13-16), for explicit steppers;
+        without the additive sources S (eqs 13, 15) if ``include_sources`` is False."""
         rate_r = np.zeros(self.grid.n_cells)
         rate_t = np.zeros(self.grid.n_cells)
         if self._cortex_pattern is None:
@@ -125,7 +126,7 @@ class GrowthModel:
         rate_r[core] = (sigma_rr[core] / scale - self.law.target_radial) / self.law.gamma_g
         rate_r[core] *= growth_r[core]
         rate_t[core] = (sigma_tt[core] / scale - target_t) / self.law.gamma_g * growth_t[core]
-        source = self.radial_source(tau)
+        source = self.radial_source(tau) if include_sources else None
         if source is not None:
             rate_r[core] += source[core]
         return rate_r, rate_t

@@ -88,10 +88,13 @@ class StressDrivenGrowth(PDEBase):
             ]
         )
 
-    def log_growth_rate(self, growth_r, growth_t, tau) -> np.ndarray:
-        """d log G / dtau at the current equilibrium (n_cells, 2)."""
+    def log_growth_rate(self, growth_r, growth_t, tau, include_sources=True) -> np.ndarray:
+        """d log G / dtau at the current equilibrium (n_cells, 2), with or without the
+        additive sources of eqs 13, 15."""
         stress = self.op.stress(self.op.positions(self.u))
-        rate_r, rate_t = self.model.growth_rate(tau, stress["rr"], stress["tt"], growth_r, growth_t)
+        rate_r, rate_t = self.model.growth_rate(
+            tau, stress["rr"], stress["tt"], growth_r, growth_t, include_sources
+        )
         return np.stack([rate_r / growth_r, rate_t / growth_t], axis=1)
 
     def positions(self) -> np.ndarray:

@@ -25,7 +25,7 @@ class StepRecord:
 
 
 class GrowthStepError(RuntimeError):
-    """The implicit stepper could not continue (step size below its minimum)."""
+    """The implicit stepper could not continue (the step it needs is below its minimum)."""
 
 
 class ImplicitGrowthSolver(SolverBase):
@@ -38,10 +38,14 @@ class ImplicitGrowthSolver(SolverBase):
     (time scale Gamma_G) the growth follows the slow cortical loading and steps grow.
 
     The local error of a step is estimated as dtau/2 * max |d log G/dtau (end) - (start)|
-    over the growing cells (the leading backward-Euler error term), against ``tolerance``;
+    over the growing cells (the leading backward-Euler error term) of the stress-driven rate
+    (the additive sources are integrated exactly), against ``tolerance``;
     the next step is dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``.
-    A step whose Newton solve fails is cut by 4. Steps land on the effects' breakpoints
-    (e.g. the end of the eq 13 imperfection) and on the Controller's interrupt times.
+    A step whose Newton solve fails is cut by 4. A step that would have to be cut below
+    ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
+    elastic snap or a crease the rates diverge and no step size is accurate. Steps land on
+    the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
+    Controller's interrupt times.
 
     ``monitors`` are called after every accepted step with the PDE and a
     :class:`StepRecord`; one that returns a string stops the run
@@ -59,7 +63,7 @@ class ImplicitGrowthSolver(SolverBase):
         backend: str = "numpy",
         tolerance: float = 1e-3,
         dt_max: float = 0.05,
-        dt_min: float = 1e-9,
+        dt_min: float = 1e-6,
         monitors: Sequence[Callable] = (),
         viscosity: float = 0.0,
         viscous_length: float = 1.0,
@@ -95,6 +99,7 @@ class ImplicitGrowthSolver(SolverBase):
             except ConvergenceError:
                 raise first from None
             report.iterations += first.report.iterations
+            report.factorizations += first.report.factorizations
             return u_new, report
 
     def make_stepper(self, state, dt=None):
@@ -111,6 +116,7 @@ class ImplicitGrowthSolver(SolverBase):
             steps=0,
             rejected=0,
             newton_iterations=0,
+            factorizations=0,
             equilibrium_solves=0,
         )
         n_cells = pde.grid.n_cells
@@ -126,7 +132,7 @@ class ImplicitGrowthSolver(SolverBase):
                 model.prescribed_growth(t, growth_r, growth_t)
                 pde.equilibrate(growth_r, growth_t)
                 self.info["equilibrium_solves"] += 1
-                rate = pde.log_growth_rate(growth_r, growth_t, t)
+                rate = pde.log_growth_rate(growth_r, growth_t, t, include_sources=False)
             stop_reason = None
             while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
                 h_opt = self.info["dt_current"]
@@ -141,6 +147,7 @@ class ImplicitGrowthSolver(SolverBase):
                 except ConvergenceError as err:
                     self.info["rejected"] += 1
                     self.info["newton_iterations"] += err.report.iterations
+                    self.info["factorizations"] += err.report.factorizations
                     self.info["dt_current"] = h / 4
                     if h / 4 < self.dt_min:
                         msg = (
@@ -150,17 +157,30 @@ class ImplicitGrowthSolver(SolverBase):
                         raise GrowthStepError(msg) from err
                     continue
                 self.info["newton_iterations"] += report.iterations
+                self.info["factorizations"] += report.factorizations
                 g_new = problem.log_growth.copy()
+                # the error is that of the stress-driven rate: the sources (eqs 13, 15) are
+                # integrated exactly and switch off at breakpoints, where the rate jumps
                 rate_new = (g_new - g) / h
+                if problem.source_increment.size:
+                    rate_new[:, 0] -= problem.source_increment / np.exp(g_new[:, 0]) / h
                 error = (
                     0.5 * h * float(np.max(np.abs(rate_new[growing] - rate[growing])))
                     if growing.any()
                     else 0.0
                 )
                 factor = min(2.0, max(0.2, 0.9 * np.sqrt(self.tolerance / max(error, 1e-300))))
-                if error > self.tolerance and h > self.dt_min:
+                if error > self.tolerance:
                     self.info["rejected"] += 1
-                    self.info["dt_current"] = max(h * factor, self.dt_min)
+                    if h * factor < self.dt_min:
+                        # the rates blow up: an elastic snap or a crease, not a step problem
+                        msg = (
+                            f"the step needed for tolerance {self.tolerance:g} fell below "
+                            f"dt_min={self.dt_min:g} at tau={t:.6g} (d log G/dtau is blowing "
+                            "up: an elastic snap or a crease; solver.viscosity regularises it)"
+                        )
+                        raise GrowthStepError(msg)
+                    self.info["dt_current"] = h * factor
                     continue
                 pde.velocity = (u_new - pde.u) / h
                 pde.u = u_new

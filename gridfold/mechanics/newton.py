@@ -41,6 +41,7 @@ class NewtonReport:
     reason: str = ""
     time_assembly: float = 0.0
     time_linear_solve: float = 0.0
+    factorizations: int = 0
 
 
 @dataclass
@@ -56,6 +57,15 @@ class NewtonSolver:
     the Newton step is a descent direction) or the residual norm decreases by the factor
     ``1 - 1e-4 alpha``; a step that inverts a cell is cut as well.
 
+    With ``reuse_factorization`` the solver is a modified Newton method, as in stiff ODE
+    codes: the last LU factorisation of the tangent is kept, across iterations and across
+    solves of the same problem (growth steps), and a step with it is taken whole if it
+    shrinks the residual by at least ``reuse_contraction``; otherwise the tangent is
+    assembled and factorised afresh and the iteration is a full Newton one with line search.
+    A factorisation costs tens of back-substitutions, and near a converged path the stale
+    tangent contracts the residual by orders of magnitude per step. The converged state is
+    the same (the residual test does not change), only the route to it.
+
     Parameters
     ----------
     residual_tol, increment_tol : float
@@ -66,6 +76,10 @@ class NewtonSolver:
         Line-search halvings before giving up.
     linear_solver : str or LinearSolver
         Name from :meth:`LinearSolver.registered` or an instance.
+    reuse_factorization : bool
+        Keep the tangent's factorisation while it contracts the residual (modified Newton).
+    reuse_contraction : float
+        Largest accepted ratio of residual norms after a step with a kept factorisation.
     """
 
     residual_tol: float = 1e-9
@@ -73,10 +87,35 @@ class NewtonSolver:
     max_iterations: int = 25
     max_halvings: int = 12
     linear_solver: str | LinearSolver = "superlu"
+    reuse_factorization: bool = False
+    reuse_contraction: float = 0.25
 
     def __post_init__(self):
         if isinstance(self.linear_solver, str):
             self.linear_solver = LinearSolver.from_name(self.linear_solver)
+        self._factorized_for = None  # the problem whose tangent the linear solver holds
+
+    def forget_factorization(self) -> None:
+        """Factorise afresh at the next iteration (e.g. after the problem changed)."""
+        self._factorized_for = None
+
+    def _stale_step(self, op, u, residual, norm, report):
+        """A whole step with the kept factorisation: (u, energy, residual, norm) if it
+        contracts the residual enough, else None."""
+        t0 = time.perf_counter()
+        step = -self.linear_solver.solve(residual)
+        report.time_linear_solve += time.perf_counter() - t0
+        if not np.all(np.isfinite(step)):
+            return None
+        trial = u + step
+        t0 = time.perf_counter()
+        trial_energy, trial_residual = op.energy_residual(trial)
+        report.time_assembly += time.perf_counter() - t0
+        trial_norm = float(np.linalg.norm(trial_residual))
+        if not (_valid(trial_energy, trial_norm) and trial_norm <= self.reuse_contraction * norm):
+            return None
+        report.increment_norm = float(np.max(np.abs(step)))
+        return trial, trial_energy, trial_residual, trial_norm
 
     def solve(self, op: HyperelasticOperator, u0: np.ndarray) -> tuple[np.ndarray, NewtonReport]:
         """Equilibrium positions starting from ``u0`` (not modified).
@@ -103,19 +142,43 @@ class NewtonSolver:
         if not _valid(energy, norm):
             report.reason = "initial state has an inverted cell"
             raise ConvergenceError(report.reason, report)
+        try:
+            return self._iterate(op, u, energy, residual, norm, atol, report)
+        except ConvergenceError:
+            self.forget_factorization()
+            raise
+
+    def _iterate(self, op, u, energy, residual, norm, atol, report):
         for iteration in range(1, self.max_iterations + 1):
             if norm <= atol:
                 report.converged = True
                 report.reason = "residual"
                 return u, report
+            if self.reuse_factorization and self._factorized_for is op:
+                stale = self._stale_step(op, u, residual, norm, report)
+                if stale is not None:
+                    u, energy, residual, norm = stale
+                    report.iterations = iteration
+                    report.step_lengths.append(1.0)
+                    report.residual_norms.append(norm)
+                    if report.increment_norm <= self.increment_tol * op.min_cell_size and (
+                        norm <= 1e3 * atol
+                    ):
+                        report.converged = True
+                        report.reason = "increment"
+                        return u, report
+                    continue
             t0 = time.perf_counter()
             matrix = op.linearize(u)[2]
             report.time_assembly += time.perf_counter() - t0
             t0 = time.perf_counter()
             try:
                 self.linear_solver.factorize(matrix, symmetric=op.symmetric)
+                self._factorized_for = op
+                report.factorizations += 1
                 step = -self.linear_solver.solve(residual)
             except RuntimeError as err:  # singular factorisation
+                self.forget_factorization()
                 report.reason = f"linear solve failed: {err}"
                 msg = f"Newton iteration {iteration}: {report.reason}"
                 raise ConvergenceError(msg, report) from err

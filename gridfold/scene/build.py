@@ -83,9 +83,11 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         tolerance=solver.tolerance,
         dt_initial=solver.dt_initial,
         dt_max=solver.dt_max,
+        dt_min=solver.dt_min,
         checkpoint_every=run.checkpoint_every,
         stability_every=run.stability_every,
         newton_tol=solver.newton_tol,
+        reuse_factorization=solver.reuse_factorization,
         viscosity=solver.viscosity,
         linear_solver=solver.linear_solver,
     )

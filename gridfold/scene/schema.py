@@ -362,7 +362,19 @@ class Solver:
     )
     dt_initial: float = _key("first step in τ", 1e-3, gt=0)
     dt_max: float = _key("largest step in τ", 0.05, gt=0)
+    dt_min: float = _key(
+        "smallest step in τ: a step that would have to be cut below it ends the run, keeping "
+        "the last converged state (an elastic snap or crease, see solver.viscosity)",
+        1e-6,
+        gt=0,
+    )
     newton_tol: float = _key("Newton tolerance of the equilibrium solve", 1e-9, gt=0)
+    reuse_factorization: bool = _key(
+        "modified Newton: keep the tangent's LU factorisation across iterations and steps "
+        "while it contracts the residual 4-fold per iteration (false: factorise every "
+        "iteration); the converged states are the same",
+        True,
+    )
     viscosity: float = _key(
         "viscous regularisation of snaps (0: none): relaxation time in τ of displacements of "
         "the size of the cortex thickness",

@@ -309,6 +309,13 @@ def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
             "larger than solver.dt_max",
             f"<= solver.dt_max = {solver['dt_max']:g}",
         )
+    if solver["dt_min"] > solver["dt_initial"]:
+        raise check.fail(
+            "solver.dt_min",
+            solver["dt_min"],
+            "larger than solver.dt_initial",
+            f"<= solver.dt_initial = {solver['dt_initial']:g}",
+        )
 
     run = out["run"]
     for i, tau in enumerate(run["snapshots"]):

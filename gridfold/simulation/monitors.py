@@ -120,7 +120,13 @@ class Checkpointer:
         info = self.solver.info
         return {
             k: int(info[k]) + int(self.offsets.get(k, 0))
-            for k in ("steps", "rejected", "newton_iterations", "equilibrium_solves")
+            for k in (
+                "steps",
+                "rejected",
+                "newton_iterations",
+                "factorizations",
+                "equilibrium_solves",
+            )
         }
 
     def write(self) -> None:

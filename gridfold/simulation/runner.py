@@ -55,17 +55,21 @@ class RunSettings:
         for Runge-Kutta).
     dt_initial, dt_max : float
         First and largest step.
+    dt_min : float
+        Smallest step: a step that fails below it ends the run (last converged state kept).
     checkpoint_every : int
         Accepted steps between checkpoints.
     stability_every : int
         Accepted steps between evaluations of the smallest tangent eigenvalue at frozen
         growth (the bifurcation estimate); 0: never (each costs about one factorisation).
-        Accepted steps between checkpoints.
     viscosity : float
         Viscous regularisation of the implicit steps (0: none; see
         :class:`~gridfold.growth.implicit.ImplicitGrowthStep`), in tau per cortex thickness.
     newton_tol : float
         Relative residual tolerance of the equilibrium solves.
+    reuse_factorization : bool
+        Modified Newton: keep the tangent's factorisation while it contracts the residual
+        (see :class:`~gridfold.mechanics.NewtonSolver`).
     linear_solver : str
         Sparse direct solver.
     parallel : bool
@@ -81,11 +85,13 @@ class RunSettings:
     tolerance: float = 1e-3
     dt_initial: float = 1e-3
     dt_max: float = 0.05
+    dt_min: float = 1e-6
     checkpoint_every: int = 10
     stability_every: int = 0
     viscosity: float = 0.0
     parallel: bool = True
     newton_tol: float = 1e-9
+    reuse_factorization: bool = True
     linear_solver: str = "superlu"
     progress: bool = True
 
@@ -162,7 +168,11 @@ def run_growth(
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
-    newton = NewtonSolver(residual_tol=settings.newton_tol, linear_solver=settings.linear_solver)
+    newton = NewtonSolver(
+        residual_tol=settings.newton_tol,
+        linear_solver=settings.linear_solver,
+        reuse_factorization=settings.reuse_factorization,
+    )
     eq = StressDrivenGrowth(model, setup.conditions, newton=newton, parallel=settings.parallel)
     # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
     settings_record = json.loads(
@@ -213,6 +223,7 @@ def run_growth(
             eq,
             tolerance=settings.tolerance,
             dt_max=settings.dt_max,
+            dt_min=settings.dt_min,
             viscosity=settings.viscosity,
             viscous_length=setup.cortex_thickness,
         )
@@ -273,6 +284,15 @@ def run_growth(
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
+        last = getattr(solver, "last_accepted", None)
+        if last is not None and last[0] == tau_final and not writer.times[-1:] == [tau_final]:
+            # store the last converged state, where the run stopped (a failed step has left
+            # its own growth in the operator)
+            growth = np.exp(last[1])
+            eq.op.set_growth(growth[:, 0], growth[:, 1])
+            stopped = state.copy()
+            stopped.data[...] = growth.T.reshape(state.data.shape)
+            store(stopped, tau_final)
     counters = keeper.counters() if keeper is not None else dict(eq.counters)
     if keeper is None:
         counters["steps"] = int(solver.info.get("steps", 0))

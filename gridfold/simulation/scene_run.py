@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
 from ..io import write_json_atomic
 from ..io.atomic import write_text_atomic
@@ -20,8 +22,9 @@ def run_scene(
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> tuple[dict, RunResult, GrowthSetup, list[Path]]:
     """Build and run ``scene`` into ``out_dir``: ``scene.toml`` (unless resuming), the run's
-    own files, ``summary.json`` and, for a run that reached its end, the outputs the scene
-    asks for (ParaView, figures, animation).
+    own files, ``summary.json`` and, unless it was interrupted (it can be resumed), the
+    outputs the scene asks for (ParaView, figures, animation), of the last converged state
+    for a run that failed.
 
     Parameters
     ----------
@@ -54,7 +57,7 @@ def run_scene(
     summary = summarize(scene, setup, result)
     write_json_atomic(out / "summary.json", summary)
     written = []
-    if result.converged and not result.interrupted:
+    if not result.interrupted:  # a failed run ends fields.h5 with its last converged state
         written = write_outputs(scene, setup, out)
     return summary, result, setup, written
 
@@ -80,11 +83,16 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "wavelength_source": "spacing of the two sulci nearest the centre",
         "wavelength_spacing": folds.wavelength_spacing,
         "wavelength_fft": folds.wavelength_fft,
+        "wavelength_mean": folds.wavelength_mean,
         "wavelength_over_thickness": None if wavelength is None else wavelength / h,
+        "wavelength_mean_over_thickness": None
+        if folds.wavelength_mean is None
+        else folds.wavelength_mean / h,
         "predicted_wavelength_over_thickness": prediction["wavelength_over_thickness"],
         "tau_bifurcation": result.tau_bifurcation,
         "bifurcation_wavelength": result.bifurcation_wavelength,
         "n_folds": folds.n_folds,
+        "folds_per_radian": None if setup.grid.mapping.is_flat else folds.n_folds / (2 * np.pi),
         "gyrification_index": folds.gyrification_index,
         "fold_amplitude": folds.fold_amplitude,
         "fold_amplitude_over_thickness": folds.fold_amplitude / h,
@@ -96,6 +104,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "stop_reason": result.stop_reason,
         "n_equilibrium_solves": result.counters.get("equilibrium_solves"),
         "n_newton_iterations": result.counters.get("newton_iterations"),
+        "n_factorizations": result.counters.get("factorizations"),
         "n_steps": result.counters.get("steps"),
         "n_rejected_steps": result.counters.get("rejected"),
         "dofs": result.dofs,

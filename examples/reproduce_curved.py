@@ -1,0 +1,236 @@
+"""The paper's curved brains (figures 6-11) from gridfold runs, with the studies behind them.
+
+For each curved preset it runs gridfold (or reuses a finished run in ``--runs``) as the preset
+says, without regularisation, and records how far it got and why it stopped; then writes
+into ``--docs``:
+
+- ``fig6.png`` ... ``fig11.png``: the paper's columns (initial G_r or G_t at tau = 0.1, G_r,
+  G_t, stresses, and for the ellipsoid a 3D view of the revolved surface coloured by
+  sigma_r), one row per preset, at the state where the run stopped;
+- ``curved-results.md`` (between its ``generated`` markers): the table of tau reached, why
+  the run stopped, folds around the section, folds per radian and wavelengths against what
+  the paper reports; the wavelength ordering rectangle < ellipse < ellipsoid at equal
+  Gamma_G; the independence of the fold pattern from the inner radius; and how much the
+  viscous regularisation changes the folds before the point where the plain solver stopped.
+
+Run: python examples/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
+(``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for the example test).
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from gridfold.analysis.surface import surface_coordinate, surface_deflection
+from gridfold.plots import RunFields
+from gridfold.plots.figure_rows import Row, plot_figure_rows
+from gridfold.scene import load_scene
+from gridfold.scene.build import build_setup
+from gridfold.simulation.batch import run_preset
+
+FIGURES = {
+    "fig6": (["fig6a", "fig6b"], ["G_t", "sigma_rr"]),
+    "fig7": (
+        ["fig7_row1", "fig7_row2", "fig7_row3"],
+        ["G_r@0.1", "G_r", "G_t", "sigma_rr", "sigma_tt"],
+    ),
+    "fig8": (
+        ["fig8_row1", "fig8_row2"],
+        ["G_r@0.1", "G_r", "G_t", "sigma_rr", "sigma_tt", "sigma_rr@3d"],
+    ),
+    "fig9": (["fig9_row1", "fig9_row2"], ["G_r@0.1", "G_r", "G_t", "sigma_rr@3d"]),
+    "fig10": (["fig10_row1", "fig10_row2"], ["G_r@0.1", "G_r", "G_t", "sigma_rr@3d"]),
+    "fig11": (["fig11_row1", "fig11_row2"], ["G_t@0.1", "G_r", "G_t", "sigma_rr@3d"]),
+}
+PAPER_SAYS = {
+    "fig6a": "longer λ than the rectangle at similar parameters",
+    "fig6b": "longer λ than the rectangle and the ellipse",
+    "fig7_row1": "short folds (cos 32θ seed)",
+    "fig7_row2": "8 lobes shaped by the cos 8θ seed",
+    "fig7_row3": "fine random seed, relatively coarse folds",
+    "fig8_row1": "short λ (Γ_G = 0.5)",
+    "fig8_row2": "longer λ (Γ_G = 0.2)",
+    "fig9_row1": "same short λ as fig 8 row 1 despite a 4× coarser seed",
+    "fig9_row2": "almost no folding",
+    "fig10_row1": "hybrid: seed lobes plus short folds",
+    "fig10_row2": "hybrid: seed lobes, few secondary folds",
+    "fig11_row1": "8 lobes (eq 16) with short folds superimposed",
+    "fig11_row2": "8 lobes (eq 16), gyri at fastest growth",
+}
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--runs", default="gridfold-runs/curved", help="run folders (reused)")
+parser.add_argument("--docs", default="docs", help="where figures and tables go")
+parser.add_argument("--quick", action="store_true", help="coarse grids, short runs, no studies")
+parser.add_argument("--set", action="append", default=[], help="override for every run")
+args = parser.parse_args()
+runs, docs = Path(args.runs), Path(args.docs)
+docs.mkdir(parents=True, exist_ok=True)
+common = ["output.paraview=false", "output.figures=false", *args.set]
+if args.quick:
+    common += ["grid.cells_per_thickness=2", "run.tau_end=0.15"]
+
+
+def fmt(value, spec=".3g"):
+    return "–" if value is None else format(value, spec)
+
+
+def why(summary):
+    if summary["converged"]:
+        return summary["stop_reason"]
+    reason = summary["stop_reason"]
+    if "blowing up" in reason or "dt_min" in reason:
+        return "snap/crease: no converged step ≥ dt_min"
+    return reason[:60]
+
+
+def deflection_at(folder, tau):
+    """theta-ordered surface deflection (global modes removed) of the snapshot nearest tau."""
+    scene = load_scene(Path(folder) / "scene.toml")
+    grid = build_setup(scene)[0].grid
+    fields = RunFields.read(folder)
+    k = fields.index(tau)
+    x = fields.positions(k)
+    return fields.times[k], surface_deflection(grid, x), surface_coordinate(grid, x)
+
+
+def random_seed_scene(base, overrides, path):
+    """``base`` with ``overrides`` and its effects replaced by one random core seed (eq 15,
+    50 tau xi for tau < 0.1, no target tracking), written to ``path``."""
+    text = load_scene(base, overrides).to_toml()
+    head, rest = text.split("\n[[effects]]", 1)
+    seed = '\n[[effects]]\ntype = "random_perturbation"\namplitude = 50.0\nseed = 1\n'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(head + seed + rest[rest.index("\n[solver]") :])
+    return path
+
+
+# --- the presets, as they are ---------------------------------------------------------------
+summaries = {}
+for names, _ in FIGURES.values():
+    for name in names:
+        summaries[name] = run_preset(name, runs / name, common)
+
+rows = [
+    "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
+    "| λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | wall s | the paper |",
+    "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+    "| --- |",
+]
+for name, s in summaries.items():
+    scene = s["scene"]
+    rows.append(
+        f"| {name} | {scene['geometry']['kind']} | {scene['growth']['gamma_g']:g} | "
+        f"{scene['meta']['paper_tau']:g} | {s['tau_final']:.4g} | {why(s)} | {s['n_folds']} | "
+        f"{fmt(s['folds_per_radian'], '.2f')} | {fmt(s['wavelength_mean_over_thickness'])} | "
+        f"{fmt(s['wavelength_over_thickness'])} | {s['predicted_wavelength_over_thickness']:.3g} | "
+        f"{s['fold_amplitude_over_thickness']:.2f} | {s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"
+    )
+sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
+print(sections[0])
+
+for figure, (names, columns) in FIGURES.items():
+    figure_rows = []
+    for name in names:
+        scene = load_scene(runs / name / "scene.toml")
+        label = f"{name}: $Γ_G$ = {scene.growth.gamma_g:g} (paper τ {scene.meta.paper_tau:g})"
+        figure_rows.append(Row(runs / name, build_setup(scene)[0].grid, label))
+    plot_figure_rows(figure_rows, columns, docs / f"{figure}.png", title=f"{figure}, gridfold")
+
+if not args.quick:
+    # --- wavelength ordering at equal Gamma_G: the same random seed on the three bodies ------
+    lines = [
+        "| Γ_G | rectangle λ/h | ellipse λ/h | ellipsoid λ/h | rectangle < ellipse < ellipsoid |",
+        "| ---: | ---: | ---: | ---: | --- |",
+    ]
+    for gamma in (0.2, 0.5):
+        lam = {}
+        for base, kind in (
+            ("fig2_row2", "rectangle"),
+            ("fig7_row3", "ellipse"),
+            ("fig10_row1", "ellipsoid"),
+        ):
+            label = f"order_{kind}_{gamma:g}"
+            settings = [
+                *common,
+                f"growth.gamma_g={gamma}",
+                "grid.cells_per_thickness=4",
+                "run.tau_end=1.5",
+                "run.snapshots=[]",
+                "run.stop_fold_amplitude=0.3",
+            ]
+            scene_file = random_seed_scene(base, settings, runs / f"{label}.toml")
+            s = run_preset(str(scene_file), runs / label)
+            lam[kind] = s["wavelength_mean_over_thickness"]
+        ordered = None not in lam.values() and lam["rectangle"] < lam["ellipse"] < lam["ellipsoid"]
+        lines.append(
+            f"| {gamma:g} | {fmt(lam['rectangle'])} | {fmt(lam['ellipse'])} | "
+            f"{fmt(lam['ellipsoid'])} | {'yes' if ordered else 'no'} |"
+        )
+    sections.append("## Wavelength at equal Γ_G\n\n" + "\n".join(lines) + "\n")
+
+    # --- inner radius: fig 7 row 2 with three cavities ----------------------------------
+    lines = [
+        "| inner radius | τ | folds | λ/h mean | amplitude / h | RMS profile difference / max |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    reference = None
+    for radius in (0.2, 0.1, 0.35):
+        label = f"rin_{radius:g}"
+        s = run_preset("fig7_row2", runs / label, [*common, f"geometry.inner_radius={radius}"])
+        tau, profile, along = deflection_at(runs / label, None)
+        if reference is None:
+            reference = profile  # the same surface nodes: the grid differs only in the core
+        diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
+        lines.append(
+            f"| {radius:g} | {tau:.3g} | {s['n_folds']} | "
+            f"{fmt(s['wavelength_mean_over_thickness'])} | "
+            f"{s['fold_amplitude_over_thickness']:.3f} | {diff:.3f} |"
+        )
+    sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
+
+    # --- regularisation: how much viscosity changes the folds before the plain stop ------
+    lines = [
+        "| case | viscosity | τ reached | why it stopped | τ compared | λ/h mean | amplitude / h "
+        "| RMS profile difference / max |",
+        "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for name in ("fig8_row1", "fig7_row1"):
+        plain = summaries[name]
+        if plain["converged"]:
+            continue
+        tau_stop = plain["tau_final"]
+        _, reference, _ = deflection_at(runs / name, tau_stop)
+        lines.append(
+            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | "
+            f"{fmt(plain['wavelength_mean_over_thickness'])} | "
+            f"{plain['fold_amplitude_over_thickness']:.3f} | 0 |"
+        )
+        for viscosity in (1e-4, 1e-3):
+            label = f"{name}_viscosity{viscosity:g}"
+            overrides = [
+                *common,
+                f"solver.viscosity={viscosity}",
+                f"run.snapshots=[0.1, {tau_stop!r}]",
+            ]
+            s = run_preset(name, runs / label, overrides)
+            tau, profile, _ = deflection_at(runs / label, tau_stop)
+            diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
+            amplitude = 0.5 * np.ptp(profile) / s["scene"]["geometry"]["cortex_thickness"]
+            lines.append(
+                f"| {name} | {viscosity:g} | {s['tau_final']:.4g} | {why(s)} | {tau:.4g} | – | "
+                f"{amplitude:.3f} | {diff:.3f} |"
+            )
+        break
+    sections.append("## Viscous regularisation\n\n" + "\n".join(lines) + "\n")
+
+results_md = docs / "curved-results.md"
+generated = "\n".join(sections)
+text = results_md.read_text() if results_md.exists() else ""
+start, end = "<!-- generated -->", "<!-- /generated -->"
+block = f"{start}\n{generated}\n{end}"
+text = (text.split(start)[0] + block + text.split(end)[1]) if start in text else block + "\n"
+results_md.write_text(text)
+print("\n".join(sections[1:]))
+print(f"wrote {results_md} and figures in {docs}/")

@@ -1,0 +1,61 @@
+"""Run scenes as separate ``gridfold run`` processes, reusing finished runs (for scripts that
+reproduce many figures: each run is timed on its own and a stopped script can be rerun)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def wanted_scene(name: str, overrides: Sequence[str]) -> dict:
+    """The resolved scene of ``name`` with ``--set`` ``overrides``, as ``summary.json`` stores it
+    (JSON turns tuples into lists)."""
+    from ..scene import load_scene
+
+    return json.loads(json.dumps(load_scene(name, list(overrides)).to_dict()))
+
+
+def finished_summary(out, scene: dict) -> dict | None:
+    """The summary of a run in ``out`` of exactly ``scene`` that was not interrupted, or None."""
+    path = Path(out) / "summary.json"
+    if not path.exists():
+        return None
+    summary = json.loads(path.read_text())
+    if summary["scene"] != scene or summary.get("interrupted"):
+        return None
+    return summary
+
+
+def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = True) -> dict:
+    """Run scene ``name`` (a built-in name or a file) into ``out`` unless a finished run of the
+    same scene is there; return its summary (a failed run's too: see ``converged``).
+
+    Parameters
+    ----------
+    name : str
+        The scene.
+    out : path
+        The run folder.
+    overrides : sequence of str
+        ``SECTION.KEY=VALUE`` values, as ``gridfold run --set``.
+    quiet : bool
+        No progress bar.
+    """
+    scene = wanted_scene(name, overrides)
+    summary = finished_summary(out, scene)
+    if summary is not None:
+        return summary
+    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out)]
+    command += ["--no-progress"] if quiet else []
+    for value in overrides:
+        command += ["--set", value]
+    print("$", " ".join(command[2:]), flush=True)
+    subprocess.run(command, check=False)
+    summary = finished_summary(out, scene)
+    if summary is None:
+        msg = f"gridfold run {name} left no summary in {out}"
+        raise RuntimeError(msg)
+    return summary
