@@ -89,8 +89,9 @@ def test_modified_newton_reuses_the_factorisation_and_reaches_the_same_state(bul
     Newton (to the solve tolerance), and every kept-factorisation step contracted the
     residual at least reuse_contraction-fold."""
     op = _grown_rectangle(bulk_ratio, tau=0.03)
-    full, modified = NewtonSolver(residual_tol=1e-11), NewtonSolver(
-        residual_tol=1e-11, reuse_factorization=True
+    full, modified = (
+        NewtonSolver(residual_tol=1e-11),
+        NewtonSolver(residual_tol=1e-11, reuse_factorization=True),
     )
     u_full = u_mod = op.free_vector(op.grid.node_positions)
     reports = []
