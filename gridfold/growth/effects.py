@@ -115,7 +115,9 @@ class HarmonicPerturbation(RampedSource):
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates
         core = grid.cell_material != CORTEX
-        self._shape = self.amplitude * np.where(core, np.cos(self.mode * grid.mapping.angle(t)), 0.0)
+        self._shape = self.amplitude * np.where(
+            core, np.cos(self.mode * grid.mapping.angle(t)), 0.0
+        )
 
 
 @dataclass
