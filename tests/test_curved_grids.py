@@ -5,7 +5,8 @@ import pytest
 
 from gridfold.grids import CORTEX
 from gridfold.grids.curved import cortex_normal_thickness, ellipse_grid, ellipsoid_grid
-from gridfold.mechanics import Dirichlet, HyperelasticOperator, Material, NewtonSolver
+from gridfold.mechanics import Dirichlet, HyperelasticOperator, Material, NewtonSolver, kernels
+from gridfold.mechanics.geometry import CellGeometry, shape_functions
 from gridfold.mechanics.supports import (
     ellipse_conditions,
     ellipsoid_conditions,
@@ -305,3 +306,42 @@ def test_fixed_inner_boundary_option(kind):
     assert set(np.concatenate([2 * bottom, 2 * bottom + 1])) <= set(dofs)
     with pytest.raises(ValueError):
         build(grid, inner="sliding")
+
+
+def test_mean_dilatation_is_the_current_volume(rng):
+    """Axisymmetric J0 (kernels.mean_dilatation): V Jbar is the current volume per radian of
+    the deformed bilinear cell, int x_rho dA(x) (a 6x6 Gauss rule on the deformed cell, to
+    round-off), so a uniform pressure is in equilibrium: d(sum_cells V Jbar)/dx vanishes at
+    every interior node (with J0 at the cell centre it is O(1) per unit volume in the z
+    equation of the axis nodes, the source of the axis-cell stress errors before)."""
+    grid = small("ellipsoid")
+    geo = CellGeometry.from_grid(grid)
+    x = grid.node_positions * 1.05 + 2e-3 * rng.standard_normal(grid.node_positions.shape)
+    x[grid.node_positions[:, 0] == 0.0, 0] = 0.0
+    nodes, weights = np.polynomial.legendre.leggauss(6)
+    pts = np.array([(p, q) for p in nodes for q in nodes])
+    w = np.array([p * q for p in weights for q in weights])
+    values, ref_grads = shape_functions(pts)
+    gradient = np.zeros_like(x)
+    bq, hjq, djbar = np.empty((4, 5, 8)), np.empty((4, 5, 5)), np.empty(8)
+    for cell in range(grid.n_cells):
+        xe = np.ascontiguousarray(x[grid.connectivity[cell]])
+        jbar = kernels.mean_dilatation(
+            xe,
+            geo.shape_gradients[cell],
+            geo.shape_values,
+            geo.weights[cell],
+            geo.inverse_radius[cell],
+            True,
+            bq,
+            hjq,
+            djbar,
+        )
+        det = np.abs(np.linalg.det(np.einsum("ai,qak->qik", xe, ref_grads)))
+        current = np.sum(w * det * (values @ xe[:, 0]))
+        assert geo.volume[cell] * jbar == pytest.approx(current, rel=1e-13)
+        gradient[grid.connectivity[cell]] += geo.volume[cell] * djbar.reshape(4, 2)
+    boundary = np.unique(np.concatenate(list(grid.node_sets.values())))
+    interior = np.setdiff1d(np.arange(grid.n_nodes), boundary)
+    scale = geo.volume.sum() / np.sqrt(geo.volume.mean())
+    assert np.abs(gradient[interior]).max() < 1e-13 * scale

@@ -7,6 +7,7 @@ from scipy.optimize import brentq
 
 from gridfold.analysis import fold_amplitude
 from gridfold.grids import CORTEX, rectangle_grid
+from gridfold.grids.curved import ellipsoid_grid
 from gridfold.growth import (
     BandImperfection,
     CortexGrowthPattern,
@@ -18,6 +19,7 @@ from gridfold.growth import (
     TargetStressTracking,
 )
 from gridfold.mechanics import Dirichlet, HyperelasticOperator, Material, rectangle_conditions
+from gridfold.mechanics.supports import ellipsoid_conditions
 from gridfold.simulation import GrowthSetup, RunSettings, run_growth
 from gridfold.verification import plane_strain_stress
 
@@ -278,18 +280,29 @@ def test_runs_on_into_large_folds(tmp_path):
 
 
 @pytest.mark.parametrize("viscosity", [0.0, 1e-3])
-@pytest.mark.parametrize("dtau", [1e-3, 0.5])
-def test_condensed_tangent_matches_finite_differences(viscosity, dtau, rng):
+@pytest.mark.parametrize(
+    "kind, dtau",
+    [("rectangle", 1e-3), ("rectangle", 0.5), ("ellipsoid", 1e-3), ("ellipsoid", 0.05)],
+)
+def test_condensed_tangent_matches_finite_differences(kind, viscosity, dtau, rng):
     """The consistent tangent of the implicit step (local growth update condensed, eq 10,
-    with source and tracked target) against central differences of its residual."""
-    grid = _small_grid()
+    with source and tracked target) against central differences of its residual; on the
+    ellipsoid meridian too (axisymmetric: mean-dilatation F-bar stress in the local update).
+    Not dtau = 0.5 there: dtau/Gamma_G = 200 amplifies the stress round-off to ~1e-12 in the
+    local equations, at LOCAL_TOLERANCE, and one local update of this random state stalls
+    at 1.1e-12 (a local failure, not a derivative error)."""
+    if kind == "rectangle":
+        grid, conditions = _small_grid(), rectangle_conditions()
+    else:
+        grid = ellipsoid_grid(cortex_thickness=0.2, cells_per_thickness=2, inner_radius=0.5)
+        conditions = ellipsoid_conditions(grid)
     model = GrowthModel(
         grid,
         Material(beta=2.0, bulk_ratio=50.0),
         GrowthLaw(2.5e-3, target_radial=0.01),
         [BandImperfection(half_width=0.1), TargetStressTracking()],
     )
-    op = HyperelasticOperator(grid, model.material, rectangle_conditions())
+    op = HyperelasticOperator(grid, model.material, conditions)
     step = ImplicitGrowthStep(op, model, viscosity, length=h)
     u0 = op.free_vector(grid.node_positions)
     step.prepare(0.05 * rng.random((grid.n_cells, 2)), 0.005, dtau, u0)

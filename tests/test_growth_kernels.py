@@ -70,9 +70,10 @@ def _stress(xe, c, growth):
     kernels.cell_stress(
         xe,
         np.arange(4).reshape(1, 4),
-        c["dndx"][kernels.CENTRE][None],
-        c["n_pts"][kernels.CENTRE],
-        c["inv_radius"][kernels.CENTRE : kernels.CENTRE + 1],
+        c["dndx"][None],
+        c["n_pts"],
+        c["weights"][None],
+        c["inv_radius"][None],
         np.array([growth[0]]),
         np.array([growth[1]]),
         c["e"][0][None],
@@ -90,9 +91,10 @@ def _stress_derivatives(xe, c):
     d_dg = np.empty((2, 2))
     sigma = growth_kernels.cell_centre_stress_derivatives(
         xe,
-        c["dndx"][kernels.CENTRE],
-        c["n_pts"][kernels.CENTRE],
-        c["inv_radius"][kernels.CENTRE],
+        c["dndx"],
+        c["n_pts"],
+        c["weights"],
+        c["inv_radius"],
         *c["growth"],
         *c["e"],
         *c["moduli"],

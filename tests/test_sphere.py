@@ -1,7 +1,5 @@
 """The grown sphere: the 1D boundary-value reference and the axisymmetric operator against it."""
 
-import itertools
-
 import numpy as np
 import pytest
 
@@ -115,8 +113,8 @@ def interpolation_constants():
 def test_agreement_within_interpolation_bound(table, interpolation_constants, level, key, kind):
     """G_t = 1.1 in the shell, kappa/mu = 100: displacement (nodes) and sigma_rr, sigma_tt,
     sigma_phiphi (cell centres) within twice the Q1 interpolation error (h^2/8) max|f''|,
-    relative to max|f| (about 2 h^2 for u and 2.3 h^2 for the stresses; observed at most 0.8
-    and 2 h^2), everywhere in rms and pointwise outside the axis layer (polar angle in
+    relative to max|f| (about 2 h^2 for u and 2.3 h^2 for the stresses; observed at most 0.3
+    and 1.1 h^2), everywhere in rms and pointwise outside the axis layer (polar angle in
     [0.3, pi - 0.3])."""
     rows, _ = table
     row = rows[level]
@@ -126,40 +124,45 @@ def test_agreement_within_interpolation_bound(table, interpolation_constants, le
 @pytest.mark.parametrize(
     "key, minimum",
     [
-        ("rms_u", 1.8),  # observed 2.07
-        ("u_far", 1.8),  # 1.99
-        ("rr_far", 1.6),  # 2.05
-        ("tt_far", 1.6),  # 1.73
+        ("rms_u", 1.8),  # observed 2.04
+        ("u_far", 1.8),  # 1.93
+        ("rr_far", 1.6),  # 2.00
+        ("tt_far", 1.6),  # 1.88
         ("phi_far", 1.6),  # 1.91
-        ("rms_rr", 1.4),  # 1.62: the axis layer makes the rms of stress tend to order 1
-        ("rms_tt", 1.4),  # 1.81
-        ("rms_phi", 1.4),  # 1.87
-        ("u", 0.9),  # 1.07: max over all nodes is on the axis, first order there
+        ("rms_rr", 1.8),  # 2.02
+        ("rms_tt", 1.8),  # 2.04
+        ("rms_phi", 1.8),  # 2.04
+        ("u", 1.4),  # 1.69: the max over all nodes is on the axis
+        ("rr_axis", 0.9),  # 1.08: first order on the cells touching the axis
+        ("tt_axis", 0.9),  # 1.11
+        ("phi_axis", 0.9),  # 1.07
     ],
 )
 def test_observed_order(table, key, minimum):
     """Least-squares order over cells_per_thickness 2, 4, 8 (h = 0.1, 0.05, 0.025): second
-    order for displacement and for stress away from the axis."""
+    order for displacement and for stress away from the axis and in rms, first order for
+    the stress on the axis cells."""
     _, orders = table
     assert orders[key] >= minimum
 
 
-@pytest.mark.parametrize("key, bound", [("rr_axis", 0.2), ("tt_axis", 0.1), ("phi_axis", 0.1)])
-def test_axis_cells_are_bounded(table, key, bound):
-    """Known limitation (docs/curved-grids.md): on the two cell columns touching the axis the
-    centre stress error does not vanish under refinement (0.18 -> 0.13 of max|sigma| for
-    sigma_rr, 0.08 -> 0.07 for sigma_tt and sigma_phiphi at h = 0.1 -> 0.025, from an O(h)
-    displacement error of the axis nodes at the surface, interface and cavity). The test
-    bounds it and checks it does not grow."""
+@pytest.mark.parametrize("level", range(len(RESOLUTIONS)))
+@pytest.mark.parametrize("key", ["rr_axis", "tt_axis", "phi_axis"])
+def test_axis_cell_stress_converges(table, key, level):
+    """On the two cell columns touching the axis the stress error falls under refinement:
+    below 0.2 h (relative to max|sigma|; observed 0.14 h - 0.17 h) and at least by a factor
+    0.6 per halving of h (observed 0.46-0.48). With J0 sampled at the cell centre instead
+    of the mean dilatation it stayed at 6-13 % (docs/curved-grids.md)."""
     rows, _ = table
-    errors = [row[key] for row in rows]
-    assert max(errors) < bound
-    assert all(b <= a * 1.02 for a, b in itertools.pairwise(errors))
+    row = rows[level]
+    assert row[key] <= 0.2 * row["h"]
+    if level > 0:
+        assert row[key] <= 0.6 * rows[level - 1][key]
 
 
 def test_solution_stays_spherical(table):
     """The tangential displacement (zero for the exact solution) is below 3 % of max|u| and
-    falls at least linearly (observed 1.8e-2, 8.2e-3, 3.5e-3)."""
+    falls at least linearly (observed 2.2e-3, 5.9e-4, 1.5e-4)."""
     rows, _ = table
     errors = [row["u_t"] for row in rows]
     assert errors[0] < 0.03

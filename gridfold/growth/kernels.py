@@ -22,7 +22,7 @@ from ..mechanics.growth_kernels import (
     cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
 )
-from ..mechanics.kernels import CENTRE, cell_energy, gather_cell, scatter_cell
+from ..mechanics.kernels import cell_energy, gather_cell, scatter_cell
 
 LOCAL_TOLERANCE = 1e-12
 LOCAL_MAX_ITERATIONS = 40
@@ -35,9 +35,10 @@ INVERTED = 2
 @jit
 def local_growth_update(
     xe,
-    dndx_c,
-    n_c,
-    inv_radius_c,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
     e_r,
     e_t,
     mu,
@@ -61,7 +62,20 @@ def local_growth_update(
     for _ in range(LOCAL_MAX_ITERATIONS):
         gr, gt = np.exp(g[0]), np.exp(g[1])
         srr, stt = cell_centre_stress_derivatives(
-            xe, dndx_c, n_c, inv_radius_c, gr, gt, e_r, e_t, mu, kappa, axisymmetric, d_dx, d_dg
+            xe,
+            dndx,
+            n_pts,
+            weights,
+            inv_radius,
+            gr,
+            gt,
+            e_r,
+            e_t,
+            mu,
+            kappa,
+            axisymmetric,
+            d_dx,
+            d_dg,
         )
         if not np.isfinite(srr):
             return INVERTED
@@ -143,9 +157,10 @@ def _assemble_step(
             src = source_dtau_cells[cell] if has_source else 0.0
             code = local_growth_update(
                 xe,
-                dndx[cell, CENTRE],
-                n_pts[CENTRE],
-                inv_radius[cell, CENTRE],
+                dndx[cell],
+                n_pts,
+                weights[cell],
+                inv_radius[cell],
                 e_r[cell],
                 e_t[cell],
                 mu[cell],

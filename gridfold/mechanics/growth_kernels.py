@@ -12,7 +12,8 @@ condensed, ``dR/dx = K + (dR/dG)(dG/dx)``. That needs per cell
   the discrete energy of :func:`gridfold.mechanics.kernels.cell_energy` (eqs 1-5), i.e.
   ``dR/dG`` cell by cell;
 * :func:`cell_centre_stress_derivatives`: ``sigma_rr``, ``sigma_tt`` at the cell centre, exactly
-  as :func:`gridfold.mechanics.kernels.cell_stress` defines them (eq 2), with their derivatives
+  as :func:`gridfold.mechanics.kernels.cell_stress` defines them (eq 2; F-bar with the mean
+  dilatation axisymmetric), with their derivatives
   with respect to the 8 node coordinates and to ``(G_r, G_t)``; they give the Jacobian of the
   local update and ``dG/dx`` by the implicit function theorem.
 
@@ -23,7 +24,13 @@ kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``
 import numpy as np
 
 from .._jit import jit
-from .kernels import CENTRE, _invariant_derivatives, _point_operator, potential_derivatives
+from .kernels import (
+    CENTRE,
+    _invariant_derivatives,
+    _point_operator,
+    mean_dilatation,
+    potential_derivatives,
+)
 
 
 @jit
@@ -166,17 +173,22 @@ def cell_gradient_growth_derivative(
     dj_x = np.empty(8)
     dj0_x = np.empty(8)
     m_c = np.empty((2, 2))
-    f0 = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
-    _, jac0 = _invariant_derivatives(f0, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
     out[:, :] = 0.0
+    if axisymmetric:  # the mean dilatation (kernels.mean_dilatation)
+        bq = np.empty((4, 5, 8))
+        hjq = np.empty((4, 5, 5))
+        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+    else:
+        f0 = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
+        for r in range(8):
+            acc = 0.0
+            for i in range(5):
+                acc += b[i, r] * dj[i]
+            dj0_x[r] = acc
     if not jac0 > 0.0:
         out[:, :] = np.nan
         return np.inf
-    for r in range(8):
-        acc = 0.0
-        for i in range(5):
-            acc += b[i, r] * dj[i]
-        dj0_x[r] = acc
 
     energy = 0.0
     for q in range(4):
@@ -222,9 +234,10 @@ def cell_gradient_growth_derivative(
 @jit
 def cell_centre_stress_derivatives(
     xe,
-    dndx_centre,
-    n_centre,
-    inv_radius_centre,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
     growth_r,
     growth_t,
     e_r,
@@ -248,9 +261,12 @@ def cell_centre_stress_derivatives(
     ----------
     xe : numpy.ndarray
         Node positions of the cell, (4, 2).
-    dndx_centre, n_centre, inv_radius_centre : numpy.ndarray or float
-        Shape gradients (4, 2), shape values (4,) and 1/P at the centre (point index
-        :data:`~gridfold.mechanics.kernels.CENTRE` of :class:`CellGeometry`).
+    dndx, n_pts, weights, inv_radius : numpy.ndarray
+        The cell's data of :class:`CellGeometry`: shape gradients (5, 4, 2), shape values
+        (5, 4), Gauss weights (4,) and 1/P (5,). The stress is taken at the centre (point
+        :data:`~gridfold.mechanics.kernels.CENTRE`); axisymmetric of ``Fbar = (Jbar/J)^(1/3) F``
+        with the mean dilatation Jbar of the Gauss points (``F*`` below is then
+        ``Fbar G^-1``, and ``dF*`` gains ``dalpha F G^-1``, ``alpha = (Jbar/J)^(1/3)``).
     growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
         Growth stretches, material directions (2,), moduli of the cell and the grid kind.
     d_dx : numpy.ndarray
@@ -278,7 +294,31 @@ def cell_centre_stress_derivatives(
     where ``dm = dF e_r`` is zero along the growth directions.
     """
     b = np.empty((5, 8))
-    f = _point_operator(b, xe, dndx_centre, n_centre, inv_radius_centre, axisymmetric)
+    f = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
+    # F-bar scaling alpha = (Jbar/J)^(1/3) axisymmetric (1 in plane strain) and dalpha/dx
+    alpha = 1.0
+    dalpha_x = np.zeros(8)
+    if axisymmetric:
+        bq = np.empty((4, 5, 8))
+        hjq = np.empty((4, 5, 5))
+        jbar = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dalpha_x)
+        jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
+        if not (jbar > 0.0 and jc > 0.0):
+            d_dx[:, :] = np.nan
+            d_dg[:, :] = np.nan
+            return np.nan, np.nan
+        alpha = (jbar / jc) ** (1.0 / 3.0)
+        djc = np.empty(5)
+        djc[0] = f[3] * f[4]
+        djc[1] = -f[2] * f[4]
+        djc[2] = -f[1] * f[4]
+        djc[3] = f[0] * f[4]
+        djc[4] = f[0] * f[3] - f[1] * f[2]
+        for r in range(8):
+            acc = 0.0
+            for i in range(5):
+                acc += b[i, r] * djc[i]
+            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - acc / jc)
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     ginv = np.empty((2, 2))
@@ -294,6 +334,11 @@ def cell_centre_stress_derivatives(
         for k in range(2):
             fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
     fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+    fe_u = fe.copy()  # F G^-1 before the F-bar scaling
+    if axisymmetric:
+        for i in range(3):
+            for k in range(3):
+                fe[i, k] *= alpha
     det2 = fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]
     jac = det2 * fe[2, 2]
     if not jac > 0.0:
@@ -353,6 +398,10 @@ def cell_centre_stress_derivatives(
                 )
         if axisymmetric:
             dfe[2, 2] = df[4] * inv_gt - vt * f[4] * inv_gt * inv_gt
+            da = dalpha_x[v] if v < 8 else 0.0
+            for i in range(3):
+                for k in range(3):
+                    dfe[i, k] = alpha * dfe[i, k] + da * fe_u[i, k]
         ddet2 = (
             dfe[0, 0] * fe[1, 1]
             + fe[0, 0] * dfe[1, 1]

@@ -5,11 +5,22 @@ Orchestration (which cells, which degrees of freedom, where in the CSR pattern) 
 
 Per cell the energy is ``sum_q w_q det(G) W(Fbar_q G^-1)`` over the 2x2 Gauss points ``q`` of
 the bilinear cell, with the F-bar deformation gradient ``Fbar_q = (J_0/J_q)^(1/d) F_q``
-(``J_0`` at the cell centre, ``d`` the number of stretched directions: 2 in plane strain,
-3 axisymmetric). Full quadrature leaves no zero-energy mode; the volumetric energy sees only
-``J_0``, one constraint per cell, so near-incompressibility does not lock. Residual and
+(``d`` the number of stretched directions: 2 in plane strain, 3 axisymmetric). ``J_0`` is
+the value at the cell centre in plane strain and the mean dilatation
+``Jbar = sum_q w_q J_q / sum_q w_q`` (current over reference volume of the cell, the weights
+w_q including the distance to the axis) axisymmetric, :func:`mean_dilatation`. Full
+quadrature leaves no zero-energy mode; the volumetric energy sees only ``J_0``, one
+constraint per cell, so near-incompressibility does not lock. Residual and
 tangent are the exact first and second derivatives of this discrete energy, so the tangent is
 symmetric (unlike the classical F-bar tangent, which differentiates the virtual work instead).
+
+Why the mean axisymmetric: with ``J_0`` sampled at one point, ``V_cell J_0`` is not the
+current volume of the cell, so a uniform pressure is not in equilibrium (its nodal forces do
+not cancel). On a meridian grid the cells touching the axis (rho = 0 on one side) make that
+an O(p) force density in the z equation of the axis nodes, which gave O(1) stress errors in
+those cells, not falling under refinement (docs/curved-grids.md). ``V_cell Jbar`` is the
+current volume exactly (2x2 Gauss integrates it), so ``sum_cells p V Jbar`` is stationary at
+interior nodes for uniform p.
 
 With ``s = |F G^-1|^2`` over the stretched directions, ``e`` the passive part of ``I1``
 (``F_zz = G_zz = 1`` in plane strain, so ``e = 1``; ``e = 0`` axisymmetric, where the hoop
@@ -141,6 +152,45 @@ def _bt_vector(b, v, out):
 
 
 @jit
+def mean_dilatation(xe, dndx, n_pts, weights, inv_radius, axisymmetric, bq, hjq, djbar_x):
+    """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
+    (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
+    x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
+    ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
+
+    Returns 0 if some ``J_q <= 0`` (an inverted cell).
+    """
+    ds = np.empty(5)
+    hs = np.empty((5, 5))
+    dj = np.empty(5)
+    m = np.zeros((2, 2))  # J does not depend on the growth
+    total = weights[0] + weights[1] + weights[2] + weights[3]
+    jbar = 0.0
+    djbar_x[:] = 0.0
+    for q in range(4):
+        f = _point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        _, jac = _invariant_derivatives(f, m, 1.0, axisymmetric, ds, hs, dj, hjq[q])
+        if not jac > 0.0:
+            return 0.0
+        wq = weights[q] / total
+        jbar += wq * jac
+        for r in range(8):
+            acc = 0.0
+            for i in range(5):
+                acc += bq[q, i, r] * dj[i]
+            djbar_x[r] += wq * acc
+    return jbar
+
+
+@jit
+def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
+    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`."""
+    total = weights[0] + weights[1] + weights[2] + weights[3]
+    for q in range(4):
+        _add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
+
+
+@jit
 def cell_energy(
     xe,
     dndx,
@@ -161,7 +211,8 @@ def cell_energy(
 ):
     """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked.
 
-    Returns ``inf`` for an inverted cell (J <= 0 at a Gauss point or at the centre).
+    Returns ``inf`` for an inverted cell (J <= 0 at a Gauss point or, in plane strain, at the
+    centre).
     """
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
@@ -186,14 +237,20 @@ def cell_energy(
     ds_x = np.empty(8)
     dj_x = np.empty(8)
     dj0_x = np.empty(8)
-    # the centre point gives J0 and its x-derivatives, shared by all Gauss points
+    # J0 and its x-derivatives, shared by all Gauss points: the centre value in plane
+    # strain, the mean dilatation axisymmetric
     b0 = np.empty((5, 8))
     hj0 = np.empty((5, 5))
-    f0 = _point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
-    _, jac0 = _invariant_derivatives(f0, m, g33_inv2, axisymmetric, ds, hs, dj, hj0)
+    bq = np.empty((4, 5, 8))
+    hjq = np.empty((4, 5, 5))
+    if axisymmetric:
+        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+    else:
+        f0 = _point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
+        _bt_vector(b0, dj, dj0_x)
     if not jac0 > 0.0:
         return np.inf
-    _bt_vector(b0, dj, dj0_x)
 
     energy = 0.0
     if want_grad:
@@ -235,7 +292,10 @@ def cell_energy(
                         + h[2, 2] * v2 * u2
                     )
     if want_hess:
-        _add_btab(b0, hj0, weight_dphi_dj0, hess)
+        if axisymmetric:
+            add_mean_dilatation_hessian(bq, hjq, weights, weight_dphi_dj0, hess)
+        else:
+            _add_btab(b0, hj0, weight_dphi_dj0, hess)
     return energy
 
 
@@ -328,9 +388,10 @@ assemble_parallel = jit(renamed(_assemble, "assemble_parallel"), parallel=True)
 def cell_stress(
     x,
     connectivity,
-    dndx_centre,
-    n_centre,
-    inv_radius_centre,
+    dndx,
+    n_pts,
+    weights,
+    inv_radius,
     growth_r,
     growth_t,
     e_r,
@@ -343,22 +404,37 @@ def cell_stress(
     """Cauchy stress (eq 2) at each cell centre and its normal/shear parts along the material
     directions carried by the deformation.
 
+    The stress is that of the F-bar deformation at the centre: ``Fbar = F`` in plane strain,
+    ``Fbar = (Jbar/J)^(1/3) F`` axisymmetric (:func:`mean_dilatation`), so the volumetric
+    stress is that of the energy's ``J_0``. ``dndx`` (n_cells, 5, 4, 2), ``n_pts`` (5, 4),
+    ``weights`` (n_cells, 4) and ``inv_radius`` (n_cells, 5) are those of
+    :class:`~gridfold.mechanics.geometry.CellGeometry`.
+
     ``out`` (n_cells, 7) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in
     plane strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
     and sigma_rt = n_r.sigma.n_t with n_r = F e_r/|F e_r|, n_t = F e_t/|F e_t|.
     """
     b = np.empty((5, 8))
     xe = np.empty((4, 2))
+    bq = np.empty((4, 5, 8))
+    hjq = np.empty((4, 5, 5))
+    djx = np.empty(8)
     for cell in range(connectivity.shape[0]):
         for node in range(4):
             xe[node, 0] = x[connectivity[cell, node], 0]
             xe[node, 1] = x[connectivity[cell, node], 1]
         f = _point_operator(
-            b, xe, dndx_centre[cell], n_centre, inv_radius_centre[cell], axisymmetric
+            b, xe, dndx[cell, CENTRE], n_pts[CENTRE], inv_radius[cell, CENTRE], axisymmetric
         )
+        fbar = 1.0
+        if axisymmetric:
+            jbar = mean_dilatation(
+                xe, dndx[cell], n_pts, weights[cell], inv_radius[cell], True, bq, hjq, djx
+            )
+            fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
         er = e_r[cell]
         et = e_t[cell]
-        # G^-1 in the x-y basis (at the centre F-bar equals F)
+        # G^-1 in the x-y basis
         ginv = np.empty((2, 2))
         for k in range(2):
             for n in range(2):
@@ -368,6 +444,10 @@ def cell_stress(
             for k in range(2):
                 fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
         fe[2, 2] = f[4] / growth_t[cell] if axisymmetric else 1.0
+        if axisymmetric:
+            for i in range(3):
+                for k in range(3):
+                    fe[i, k] *= fbar
         jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
         bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
         for i in range(3):

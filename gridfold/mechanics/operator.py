@@ -203,9 +203,10 @@ class HyperelasticOperator:
         kernels.cell_stress(
             np.ascontiguousarray(positions),
             self.grid.connectivity,
-            np.ascontiguousarray(geo.shape_gradients[:, kernels.CENTRE]),
-            geo.shape_values[kernels.CENTRE],
-            np.ascontiguousarray(geo.inverse_radius[:, 4]),
+            geo.shape_gradients,
+            geo.shape_values,
+            geo.weights,
+            geo.inverse_radius,
             self.growth_r,
             self.growth_t,
             self.grid.radial_direction,

@@ -49,7 +49,12 @@ def reference_energy(op: HyperelasticOperator, positions: np.ndarray) -> float:
     """Sum over cells and Gauss points of w det(G) W(Fbar G^-1)."""
     f = deformation_gradients(op, positions)
     jac = np.linalg.det(f)
-    ratio = jac[:, 4:5] / jac[:, :4]  # J0 / J_q
+    if op.grid.axisymmetric:  # J0: the weighted mean over the Gauss points
+        w = op.geometry.weights
+        jac0 = np.sum(w * jac[:, :4], axis=1, keepdims=True) / w.sum(axis=1, keepdims=True)
+    else:  # J0 at the centre
+        jac0 = jac[:, 4:5]
+    ratio = jac0 / jac[:, :4]  # J0 / J_q
     fbar = f[:, :4].copy()
     if op.grid.axisymmetric:
         fbar *= ratio[..., None, None] ** (1.0 / 3.0)
