@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from ..grids import MaterialGrid
+from .peaks import prominent_peaks
 from .surface import surface_coordinate, surface_deflection, surface_length
 
 
@@ -50,15 +50,6 @@ class FoldMeasures:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-def _peaks(values: np.ndarray, prominence: float, periodic: bool) -> np.ndarray:
-    """Indices of the maxima standing out by ``prominence`` (wrapping around if periodic)."""
-    if not periodic:
-        return find_peaks(values, prominence=prominence)[0]
-    n = len(values)
-    peaks = find_peaks(np.tile(values, 3), prominence=prominence)[0]
-    return np.unique(peaks[(peaks >= n) & (peaks < 2 * n)] - n)
 
 
 def _arc_length(points: np.ndarray) -> float:
@@ -138,10 +129,10 @@ def measure_folds(
     h = cortex_thickness
     threshold = prominence * h
     if grid.mapping.is_flat or grid.periodic:
-        gyri = _peaks(deflection, threshold, grid.periodic)
+        gyri = prominent_peaks(deflection, threshold, grid.periodic)
     else:  # a meridian: count the gyri of the whole section, theta and 2 pi - theta
-        gyri = _peaks(np.concatenate([deflection, deflection[-2:0:-1]]), threshold, True)
-    sulci = _peaks(-deflection, threshold, grid.periodic)
+        gyri = prominent_peaks(np.concatenate([deflection, deflection[-2:0:-1]]), threshold, True)
+    sulci = prominent_peaks(-deflection, threshold, grid.periodic)
     along = surface_coordinate(grid, positions)
     length = surface_length(grid, positions) if grid.periodic else None
     where = np.sort([_vertex(along, deflection, i, length) for i in sulci])

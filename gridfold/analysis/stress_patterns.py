@@ -10,9 +10,9 @@ compressive (figure 5).
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from ..grids import CORTEX, MaterialGrid
+from .peaks import prominent_peaks
 from .surface import surface_deflection
 
 
@@ -42,8 +42,8 @@ def stress_pattern(
     """
     h = cortex_thickness
     deflection = surface_deflection(grid, positions)
-    gyri, _ = find_peaks(deflection, prominence=prominence * h)
-    sulci, _ = find_peaks(-deflection, prominence=prominence * h)
+    gyri = prominent_peaks(deflection, prominence * h, grid.periodic)
+    sulci = prominent_peaks(-deflection, prominence * h, grid.periodic)
     t_cells, r_cells = grid.cell_coordinates
     surface_t = grid.mapping.tangential_nodes[: len(grid.surface_nodes)]
     # distances in reference length: along the surface and below the interface
