@@ -27,7 +27,7 @@ from gridfold.plots import RunFields
 from gridfold.plots.figure_rows import Row, plot_figure_rows
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
-from gridfold.simulation.batch import run_preset
+from gridfold.simulation.batch import run_preset, write_generated
 
 FIGURES = {
     "fig6": (["fig6a", "fig6b"], ["G_t", "sigma_rr"]),
@@ -64,6 +64,10 @@ parser.add_argument("--runs", default="gridfold-runs/curved", help="run folders 
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, short runs, no studies")
 parser.add_argument("--set", action="append", default=[], help="override for every run")
+PARTS = ("presets", "order", "inner-radius", "viscosity")
+parser.add_argument(
+    "--parts", nargs="+", choices=PARTS, default=PARTS, help="what to run (default: all)"
+)
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
@@ -109,7 +113,7 @@ def random_seed_scene(base, overrides, path):
 # --- the presets, as they are ---------------------------------------------------------------
 summaries = {}
 for names, _ in FIGURES.values():
-    for name in names:
+    for name in names if "presets" in args.parts else ():
         summaries[name] = run_preset(name, runs / name, common)
 
 rows = [
@@ -130,7 +134,7 @@ for name, s in summaries.items():
 sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
 print(sections[0])
 
-for figure, (names, columns) in FIGURES.items():
+for figure, (names, columns) in FIGURES.items() if "presets" in args.parts else ():
     figure_rows = []
     for name in names:
         scene = load_scene(runs / name / "scene.toml")
@@ -138,7 +142,7 @@ for figure, (names, columns) in FIGURES.items():
         figure_rows.append(Row(runs / name, build_setup(scene)[0].grid, label))
     plot_figure_rows(figure_rows, columns, docs / f"{figure}.png", title=f"{figure}, gridfold")
 
-if not args.quick:
+if not args.quick and "order" in args.parts:
     # --- wavelength ordering at equal Gamma_G: the same random seed on the three bodies ------
     lines = [
         "| Γ_G | rectangle λ/h | ellipse λ/h | ellipsoid λ/h | rectangle < ellipse < ellipsoid |",
@@ -170,6 +174,7 @@ if not args.quick:
         )
     sections.append("## Wavelength at equal Γ_G\n\n" + "\n".join(lines) + "\n")
 
+if not args.quick and "inner-radius" in args.parts:
     # --- inner radius: fig 7 row 2 with three cavities ----------------------------------
     lines = [
         "| inner radius | τ | folds | λ/h mean | amplitude / h | RMS profile difference / max |",
@@ -190,6 +195,7 @@ if not args.quick:
         )
     sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
 
+if not args.quick and "viscosity" in args.parts:
     # --- regularisation: how much viscosity changes the folds before the plain stop ------
     lines = [
         "| case | viscosity | τ reached | why it stopped | τ compared | λ/h mean | amplitude / h "
@@ -197,7 +203,7 @@ if not args.quick:
         "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |",
     ]
     for name in ("fig8_row1", "fig7_row1"):
-        plain = summaries[name]
+        plain = summaries.get(name) or run_preset(name, runs / name, common)
         if plain["converged"]:
             continue
         tau_stop = plain["tau_final"]
@@ -209,10 +215,12 @@ if not args.quick:
         )
         for viscosity in (1e-4, 1e-3):
             label = f"{name}_viscosity{viscosity:g}"
+            # on a little past the plain stop: enough to show the snap is passed
             overrides = [
                 *common,
                 f"solver.viscosity={viscosity}",
                 f"run.snapshots=[0.1, {tau_stop!r}]",
+                f"run.tau_end={tau_stop + 0.05:.4f}",
             ]
             s = run_preset(name, runs / label, overrides)
             tau, profile, _ = deflection_at(runs / label, tau_stop)
@@ -225,12 +233,11 @@ if not args.quick:
         break
     sections.append("## Viscous regularisation\n\n" + "\n".join(lines) + "\n")
 
+if set(args.parts) != set(PARTS):
+    print("\n".join(sections))
+    print("only some --parts were run: curved-results.md left as it is")
+    raise SystemExit(0)
 results_md = docs / "curved-results.md"
-generated = "\n".join(sections)
-text = results_md.read_text() if results_md.exists() else ""
-start, end = "<!-- generated -->", "<!-- /generated -->"
-block = f"{start}\n{generated}\n{end}"
-text = (text.split(start)[0] + block + text.split(end)[1]) if start in text else block + "\n"
-results_md.write_text(text)
+write_generated(results_md, "\n".join(sections))
 print("\n".join(sections[1:]))
 print(f"wrote {results_md} and figures in {docs}/")

@@ -28,7 +28,7 @@ from gridfold.plots import plot_panels
 from gridfold.plots.theory import plot_wavelength_curves
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
-from gridfold.simulation.batch import run_preset
+from gridfold.simulation.batch import run_preset, write_generated
 
 FIG2 = ["fig2_row1", "fig2_row2", "fig2_row3", "fig2_row4"]
 FIG5 = ["fig5_row1", "fig5_row2", "fig5_row3", "fig5_row4"]
@@ -169,10 +169,5 @@ if not args.quick:
     )
 
 results_md = docs / "rectangle-results.md"
-generated = "\n".join(sections)
-text = results_md.read_text() if results_md.exists() else ""
-start, end = "<!-- generated -->", "<!-- /generated -->"
-block = f"{start}\n{generated}\n{end}"
-text = (text.split(start)[0] + block + text.split(end)[1]) if start in text else block + "\n"
-results_md.write_text(text)
+write_generated(results_md, "\n".join(sections))
 print(f"wrote {results_md} and figures in {docs}/")

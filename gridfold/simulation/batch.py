@@ -59,3 +59,19 @@ def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = T
         msg = f"gridfold run {name} left no summary in {out}"
         raise RuntimeError(msg)
     return summary
+
+
+GENERATED = ("<!-- generated -->", "<!-- /generated -->")
+
+
+def write_generated(path, text: str) -> None:
+    """Put ``text`` between the ``<!-- generated -->`` markers of the Markdown file ``path``
+    (appended with the markers if it has none), keeping what is written around them."""
+    from ..io.atomic import write_text_atomic
+
+    path = Path(path)
+    start, end = GENERATED
+    old = path.read_text() if path.exists() else ""
+    block = f"{start}\n{text}\n{end}"
+    new = old.split(start)[0] + block + old.split(end)[1] if start in old else old + block + "\n"
+    write_text_atomic(path, new)
