@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gridfold.analysis.surface import surface_coordinate, surface_deflection
+from gridfold.analysis.folds import measure_folds
+from gridfold.analysis.surface import surface_deflection
 from gridfold.plots import RunFields
 from gridfold.plots.figure_rows import Row, plot_figure_rows
 from gridfold.scene import load_scene
@@ -90,13 +91,15 @@ def why(summary):
 
 
 def deflection_at(folder, tau):
-    """theta-ordered surface deflection (global modes removed) of the snapshot nearest tau."""
+    """tau, theta-ordered surface deflection (global modes removed) and fold measures of the
+    snapshot nearest tau."""
     scene = load_scene(Path(folder) / "scene.toml")
     grid = build_setup(scene)[0].grid
     fields = RunFields.read(folder)
     k = fields.index(tau)
     x = fields.positions(k)
-    return fields.times[k], surface_deflection(grid, x), surface_coordinate(grid, x)
+    folds = measure_folds(grid, x, scene.geometry.cortex_thickness)
+    return fields.times[k], surface_deflection(grid, x), folds
 
 
 def random_seed_scene(base, overrides, path):
@@ -184,7 +187,7 @@ if not args.quick and "inner-radius" in args.parts:
     for radius in (0.2, 0.1, 0.35):
         label = f"rin_{radius:g}"
         s = run_preset("fig7_row2", runs / label, [*common, f"geometry.inner_radius={radius}"])
-        tau, profile, along = deflection_at(runs / label, None)
+        tau, profile, _ = deflection_at(runs / label, None)
         if reference is None:
             reference = profile  # the same surface nodes: the grid differs only in the core
         diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
@@ -198,9 +201,9 @@ if not args.quick and "inner-radius" in args.parts:
 if not args.quick and "viscosity" in args.parts:
     # --- regularisation: how much viscosity changes the folds before the plain stop ------
     lines = [
-        "| case | viscosity | τ reached | why it stopped | τ compared | λ/h mean | amplitude / h "
-        "| RMS profile difference / max |",
-        "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |",
+        "| case | viscosity | τ reached | why it stopped | τ compared | folds | λ/h mean "
+        "| amplitude / h | RMS profile difference / max |",
+        "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for name in ("fig8_row1", "fig7_row1"):
         plain = summaries.get(name) or run_preset(name, runs / name, common)
@@ -209,7 +212,7 @@ if not args.quick and "viscosity" in args.parts:
         tau_stop = plain["tau_final"]
         _, reference, _ = deflection_at(runs / name, tau_stop)
         lines.append(
-            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | "
+            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | {plain['n_folds']} | "
             f"{fmt(plain['wavelength_mean_over_thickness'])} | "
             f"{plain['fold_amplitude_over_thickness']:.3f} | 0 |"
         )
@@ -223,12 +226,13 @@ if not args.quick and "viscosity" in args.parts:
                 f"run.tau_end={tau_stop + 0.05:.4f}",
             ]
             s = run_preset(name, runs / label, overrides)
-            tau, profile, _ = deflection_at(runs / label, tau_stop)
+            tau, profile, folds = deflection_at(runs / label, tau_stop)
             diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
-            amplitude = 0.5 * np.ptp(profile) / s["scene"]["geometry"]["cortex_thickness"]
+            h = s["scene"]["geometry"]["cortex_thickness"]
             lines.append(
-                f"| {name} | {viscosity:g} | {s['tau_final']:.4g} | {why(s)} | {tau:.4g} | – | "
-                f"{amplitude:.3f} | {diff:.3f} |"
+                f"| {name} | {viscosity:g} | {s['tau_final']:.4g} | {why(s)} | {tau:.4g} | "
+                f"{folds.n_folds} | {fmt(folds.wavelength_mean / h)} | "
+                f"{folds.fold_amplitude / h:.3f} | {diff:.3f} |"
             )
         break
     sections.append("## Viscous regularisation\n\n" + "\n".join(lines) + "\n")

@@ -82,6 +82,10 @@ class ImplicitGrowthStep:
     def min_cell_size(self) -> float:
         return self.op.min_cell_size
 
+    @property
+    def fill_reducing_ordering(self) -> np.ndarray:
+        return self.op.fill_reducing_ordering
+
     def prepare(
         self,
         log_growth_start: np.ndarray,

@@ -4,8 +4,9 @@
 ``gridfold[pardiso]``). CSR arrays are handed to SuperLU as CSC without a copy: that is the
 transpose, which for the symmetric tangent of an energy is the matrix itself, and for the
 unsymmetric condensed tangent of implicit growth is solved with ``trans="T"``. The pattern
-is structurally symmetric either way, so SuperLU runs in symmetric mode with a minimum-degree
-ordering of A^T + A.
+is structurally symmetric either way, so SuperLU runs in symmetric mode, with a given
+fill-reducing ordering (the grid's nested dissection, :mod:`gridfold.mechanics.ordering`) or
+else its minimum-degree ordering of A^T + A.
 """
 
 from __future__ import annotations
@@ -52,8 +53,12 @@ class LinearSolver:
     def registered(cls) -> list[str]:
         return sorted(cls._registry)
 
-    def factorize(self, matrix: sp.csr_matrix, symmetric: bool = True) -> None:
-        """Factorise ``matrix``; ``symmetric`` says whether it equals its transpose."""
+    def factorize(
+        self, matrix: sp.csr_matrix, symmetric: bool = True, ordering: np.ndarray | None = None
+    ) -> None:
+        """Factorise ``matrix``; ``symmetric`` says whether it equals its transpose;
+        ``ordering`` is a fill-reducing permutation of the unknowns to use (a solver with its
+        own ordering may ignore it)."""
         raise NotImplementedError
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
@@ -61,7 +66,9 @@ class LinearSolver:
 
 
 class SuperLUSolver(LinearSolver):
-    """SciPy's SuperLU with a symmetric-structure ordering (MMD on A^T + A)."""
+    """SciPy's SuperLU in symmetric mode: with the caller's ordering P (the matrix is
+    permuted to P A P^T, its pattern once per ordering, then only the values are gathered)
+    or, without one, SuperLU's ``ordering`` (minimum degree on A^T + A)."""
 
     name = "superlu"
 
@@ -69,20 +76,46 @@ class SuperLUSolver(LinearSolver):
         self.ordering = ordering
         self.pivot_threshold = pivot_threshold
         self._lu = None
+        self._perm = None
+        self._pattern = None  # (ordering, nnz, indptr, indices, gather) of P A P^T
 
-    def factorize(self, matrix, symmetric=True):
+    def _permuted_pattern(self, matrix, ordering):
+        cached = self._pattern
+        if cached is not None and cached[0] is ordering and cached[1] == matrix.nnz:
+            return cached[2:]
+        # number the stored entries 1..nnz, permute, read the numbers back
+        numbered = sp.csr_matrix(
+            (np.arange(1, matrix.nnz + 1, dtype=float), matrix.indices, matrix.indptr),
+            shape=matrix.shape,
+        )
+        permuted = numbered[ordering][:, ordering].tocsr()
+        permuted.sort_indices()
+        gather = permuted.data.astype(np.int64) - 1
+        self._pattern = (ordering, matrix.nnz, permuted.indptr, permuted.indices, gather)
+        return self._pattern[2:]
+
+    def factorize(self, matrix, symmetric=True, ordering=None):
         # the CSR arrays read as CSC are the transpose: no copy, no conversion
-        transpose = sp.csc_matrix((matrix.data, matrix.indices, matrix.indptr), shape=matrix.shape)
+        if ordering is None:
+            arrays, spec = (matrix.data, matrix.indices, matrix.indptr), self.ordering
+        else:
+            indptr, indices, gather = self._permuted_pattern(matrix, ordering)
+            arrays, spec = (matrix.data[gather], indices, indptr), "NATURAL"
         self._lu = spla.splu(
-            transpose,
-            permc_spec=self.ordering,
+            sp.csc_matrix(arrays, shape=matrix.shape),
+            permc_spec=spec,
             diag_pivot_thresh=self.pivot_threshold,
             options={"SymmetricMode": True},
         )
         self._trans = "N" if symmetric else "T"
+        self._perm = ordering
 
     def solve(self, rhs):
-        return self._lu.solve(rhs, trans=self._trans)
+        if self._perm is None:
+            return self._lu.solve(rhs, trans=self._trans)
+        x = np.empty_like(rhs)
+        x[self._perm] = self._lu.solve(rhs[self._perm], trans=self._trans)
+        return x
 
 
 class PardisoSolver(LinearSolver):
@@ -130,7 +163,8 @@ class PardisoSolver(LinearSolver):
         except self._error as err:
             raise RuntimeError(str(err)) from err
 
-    def factorize(self, matrix, symmetric=True):
+    def factorize(self, matrix, symmetric=True, ordering=None):
+        del ordering  # PARDISO orders the unknowns itself (METIS nested dissection)
         mtype = -2 if symmetric else 11
         if mtype != self._solver.mtype:  # a PARDISO handle keeps its matrix type
             self._solver.free_memory(everything=True)

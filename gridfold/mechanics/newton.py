@@ -122,8 +122,8 @@ class NewtonSolver:
 
         ``op`` is a :class:`HyperelasticOperator` or any problem with the same interface
         (``energy_residual``, ``linearize``, ``force_scale``, ``min_cell_size`` and
-        ``symmetric``); a problem without an energy returns ``None`` for it, and the line
-        search then uses the residual norm alone.
+        ``symmetric``, optionally ``fill_reducing_ordering``); a problem without an energy
+        returns ``None`` for it, and the line search then uses the residual norm alone.
 
         Raises
         ------
@@ -173,7 +173,11 @@ class NewtonSolver:
             report.time_assembly += time.perf_counter() - t0
             t0 = time.perf_counter()
             try:
-                self.linear_solver.factorize(matrix, symmetric=op.symmetric)
+                self.linear_solver.factorize(
+                    matrix,
+                    symmetric=op.symmetric,
+                    ordering=getattr(op, "fill_reducing_ordering", None),
+                )
                 self._factorized_for = op
                 report.factorizations += 1
                 step = -self.linear_solver.solve(residual)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -10,6 +12,7 @@ from . import kernels
 from .boundary import Dirichlet, DofMap
 from .geometry import CellGeometry
 from .material import Material
+from .ordering import dof_ordering
 from .sparsity import CsrPattern
 
 
@@ -113,6 +116,12 @@ class HyperelasticOperator:
         x = self._x_full.reshape(-1)
         x[self.dofs.free_mask] = u
         return self._x_full
+
+    @functools.cached_property
+    def fill_reducing_ordering(self) -> np.ndarray:
+        """Nested-dissection order of the unknowns for the sparse factorisation
+        (:mod:`gridfold.mechanics.ordering`), computed once."""
+        return dof_ordering(self.grid, self.dofs.free_mask)
 
     @property
     def min_cell_size(self) -> float:
