@@ -86,8 +86,8 @@ def _stress(xe, c, growth):
     return out[0, 4:6]
 
 
-def _stress_derivatives(xe, c):
-    d_dx = np.empty((2, 8))
+def _stress_derivatives(xe, c, want_dx=True):
+    d_dx = np.full((2, 8), -7.0)
     d_dg = np.empty((2, 2))
     sigma = growth_kernels.cell_centre_stress_derivatives(
         xe,
@@ -101,6 +101,7 @@ def _stress_derivatives(xe, c):
         c["axisymmetric"],
         d_dx,
         d_dg,
+        want_dx,
     )
     return np.array(sigma), d_dx, d_dg
 
@@ -158,6 +159,19 @@ def test_stress_derivatives_match_finite_differences(kind, rng):
             minus[k] -= h
             fd_g = (_stress(xe, c, plus) - _stress(xe, c, minus)) / (2 * h)
             assert _relative_error(fd_g, d_dg[:, k]) <= RTOL
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_stress_without_x_derivatives_is_the_same(kind, rng):
+    """want_dx=False (the local growth iterations) gives the same stresses and d/dG to the
+    last bit and leaves d_dx alone."""
+    op, u = random_state(kind, rng)
+    for _, xe, c in _cells(op, u):
+        sigma, _, d_dg = _stress_derivatives(xe, c)
+        sigma_g, d_dx_g, d_dg_g = _stress_derivatives(xe, c, want_dx=False)
+        np.testing.assert_array_equal(sigma_g, sigma)
+        np.testing.assert_array_equal(d_dg_g, d_dg)
+        assert np.all(d_dx_g == -7.0)
 
 
 @pytest.mark.parametrize("kind", KINDS)

@@ -53,9 +53,11 @@ def local_growth_update(
     source_dtau,
     jac_inv,
     d_dx,
+    want_dx,
 ):
-    """Solve h(g) = 0 in place; fill ``jac_inv`` = (dh/dg)^-1 and ``d_dx`` = dsigma/dx at the
-    solution. Returns a status code (OK, LOCAL_FAILURE, INVERTED)."""
+    """Solve h(g) = 0 in place; fill ``jac_inv`` = (dh/dg)^-1 and, if ``want_dx`` (for the
+    tangent), ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK,
+    LOCAL_FAILURE, INVERTED)."""
     d_dg = np.empty((2, 2))
     h = np.empty(2)
     norm_old = np.inf
@@ -76,6 +78,7 @@ def local_growth_update(
             axisymmetric,
             d_dx,
             d_dg,
+            False,
         )
         if not np.isfinite(srr):
             return INVERTED
@@ -93,6 +96,24 @@ def local_growth_update(
         jac_inv[1, 1] = a00 / det
         norm = max(abs(h[0]), abs(h[1]))
         if norm < LOCAL_TOLERANCE:
+            if want_dx:  # dsigma/dx at the solution, once
+                cell_centre_stress_derivatives(
+                    xe,
+                    dndx,
+                    n_pts,
+                    weights,
+                    inv_radius,
+                    gr,
+                    gt,
+                    e_r,
+                    e_t,
+                    mu,
+                    kappa,
+                    axisymmetric,
+                    d_dx,
+                    d_dg,
+                    True,
+                )
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
             return LOCAL_FAILURE
@@ -175,6 +196,7 @@ def _assemble_step(
                 src,
                 jac_inv,
                 d_dx,
+                want_hess,
             )
             status[cell] = code
             if code != OK:

@@ -247,6 +247,7 @@ def cell_centre_stress_derivatives(
     axisymmetric,
     d_dx,
     d_dg,
+    want_dx,
 ):
     """``sigma_rr``, ``sigma_tt`` at the cell centre (eq 2) and their exact derivatives.
 
@@ -270,9 +271,12 @@ def cell_centre_stress_derivatives(
     growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
         Growth stretches, material directions (2,), moduli of the cell and the grid kind.
     d_dx : numpy.ndarray
-        (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)``.
+        (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)`` if ``want_dx``
+        (else left as it is: the local growth iterations need only ``d_dg``).
     d_dg : numpy.ndarray
         (2, 2), receives ``d(sigma_rr, sigma_tt) / d(G_r, G_t)``.
+    want_dx : bool
+        Compute ``d_dx`` too (8 of the 10 forward-mode directions).
 
     Returns
     -------
@@ -379,7 +383,7 @@ def cell_centre_stress_derivatives(
     dbl = np.empty((3, 3))
     dsig = np.empty((2, 2))
     dmv = np.empty((2, 2))
-    for v in range(10):
+    for v in range(0 if want_dx else 8, 10):
         # seed: node coordinate v (< 8), G_r (8) or G_t (9)
         vr = 1.0 if v == 8 else 0.0
         vt = 1.0 if v == 9 else 0.0
