@@ -121,18 +121,23 @@ for names, _ in FIGURES.values():
 
 rows = [
     "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
-    "| λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | wall s | the paper |",
+    "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | wall s | the paper |",
     "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-    "| --- |",
+    "| ---: | --- |",
 ]
 for name, s in summaries.items():
     scene = s["scene"]
+    h = scene["geometry"]["cortex_thickness"]
+    # measured again on the stored final state (as summary.json does at the end of a run)
+    folds = deflection_at(runs / name, None)[2]
     rows.append(
         f"| {name} | {scene['geometry']['kind']} | {scene['growth']['gamma_g']:g} | "
-        f"{scene['meta']['paper_tau']:g} | {s['tau_final']:.4g} | {why(s)} | {s['n_folds']} | "
-        f"{fmt(s['folds_per_radian'], '.2f')} | {fmt(s['wavelength_mean_over_thickness'])} | "
-        f"{fmt(s['wavelength_over_thickness'])} | {s['predicted_wavelength_over_thickness']:.3g} | "
-        f"{s['fold_amplitude_over_thickness']:.2f} | {s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"
+        f"{scene['meta']['paper_tau']:g} | {s['tau_final']:.4g} | {why(s)} | {folds.n_folds} | "
+        f"{folds.n_folds / (2 * np.pi):.2f} | {folds.dominant_mode} | "
+        f"{fmt(folds.wavelength_mean and folds.wavelength_mean / h)} | "
+        f"{fmt(folds.wavelength_spacing and folds.wavelength_spacing / h)} | "
+        f"{s['predicted_wavelength_over_thickness']:.3g} | {folds.fold_amplitude / h:.2f} | "
+        f"{s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"
     )
 sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
 print(sections[0])
@@ -151,7 +156,7 @@ if not args.quick and "order" in args.parts:
         "| Γ_G | rectangle λ/h | ellipse λ/h | ellipsoid λ/h | rectangle < ellipse < ellipsoid |",
         "| ---: | ---: | ---: | ---: | --- |",
     ]
-    for gamma in (0.2, 0.5):
+    for gamma in (0.2, 0.5):  # every body has h = 0.05
         lam = {}
         for base, kind in (
             ("fig2_row2", "rectangle"),
@@ -168,8 +173,9 @@ if not args.quick and "order" in args.parts:
                 "run.stop_fold_amplitude=0.3",
             ]
             scene_file = random_seed_scene(base, settings, runs / f"{label}.toml")
-            s = run_preset(str(scene_file), runs / label)
-            lam[kind] = s["wavelength_mean_over_thickness"]
+            run_preset(str(scene_file), runs / label)
+            mean = deflection_at(runs / label, None)[2].wavelength_mean
+            lam[kind] = None if mean is None else mean / 0.05
         ordered = None not in lam.values() and lam["rectangle"] < lam["ellipse"] < lam["ellipsoid"]
         lines.append(
             f"| {gamma:g} | {fmt(lam['rectangle'])} | {fmt(lam['ellipse'])} | "
@@ -186,15 +192,14 @@ if not args.quick and "inner-radius" in args.parts:
     reference = None
     for radius in (0.2, 0.1, 0.35):
         label = f"rin_{radius:g}"
-        s = run_preset("fig7_row2", runs / label, [*common, f"geometry.inner_radius={radius}"])
-        tau, profile, _ = deflection_at(runs / label, None)
+        run_preset("fig7_row2", runs / label, [*common, f"geometry.inner_radius={radius}"])
+        tau, profile, folds = deflection_at(runs / label, None)
         if reference is None:
             reference = profile  # the same surface nodes: the grid differs only in the core
         diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
         lines.append(
-            f"| {radius:g} | {tau:.3g} | {s['n_folds']} | "
-            f"{fmt(s['wavelength_mean_over_thickness'])} | "
-            f"{s['fold_amplitude_over_thickness']:.3f} | {diff:.3f} |"
+            f"| {radius:g} | {tau:.3g} | {folds.n_folds} | {folds.wavelength_mean / 0.05:.3g} | "
+            f"{folds.fold_amplitude / 0.05:.3f} | {diff:.3f} |"
         )
     sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
 
@@ -210,11 +215,10 @@ if not args.quick and "viscosity" in args.parts:
         if plain["converged"]:
             continue
         tau_stop = plain["tau_final"]
-        _, reference, _ = deflection_at(runs / name, tau_stop)
+        _, reference, folds = deflection_at(runs / name, tau_stop)
         lines.append(
-            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | {plain['n_folds']} | "
-            f"{fmt(plain['wavelength_mean_over_thickness'])} | "
-            f"{plain['fold_amplitude_over_thickness']:.3f} | 0 |"
+            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | {folds.n_folds} | "
+            f"{folds.wavelength_mean / 0.05:.3g} | {folds.fold_amplitude / 0.05:.3f} | 0 |"
         )
         for viscosity in (1e-4, 1e-3):
             label = f"{name}_viscosity{viscosity:g}"

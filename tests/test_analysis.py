@@ -7,7 +7,7 @@ from gridfold.analysis.folds import measure_folds
 from gridfold.analysis.onset import first_passage
 from gridfold.analysis.stability import zero_crossing
 from gridfold.analysis.stress_patterns import stress_pattern
-from gridfold.analysis.surface import surface_length
+from gridfold.analysis.surface import surface_deflection, surface_length
 from gridfold.grids import rectangle_grid
 from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
 from gridfold.growth import BandImperfection, GrowthLaw, TargetStressTracking
@@ -76,6 +76,12 @@ def test_folds_on_a_curved_surface(kind, mode):
     x[top] += 0.03 * np.cos(mode * theta)[:, None] * e_r  # not convex: a k^2 > curvature
     folds = measure_folds(grid, x, H_CORTEX)
     assert folds.n_folds == mode  # around the whole section
+    assert folds.dominant_mode == mode
+    # a rigid translation (what the supports leave free) changes nothing
+    shift = np.array([0.0 if grid.axisymmetric else 0.05, 0.03])
+    np.testing.assert_allclose(
+        surface_deflection(grid, x + shift), surface_deflection(grid, x), atol=1e-12
+    )
     sulci = mode if grid.periodic else mode // 2
     expected = (
         surface_length(grid, x) / sulci

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..grids import MaterialGrid
 from .peaks import prominent_peaks
-from .surface import surface_coordinate, surface_deflection, surface_length
+from .surface import GLOBAL_MODES, surface_coordinate, surface_deflection, surface_length
 
 
 @dataclass
@@ -39,6 +39,10 @@ class FoldMeasures:
     gyrification_index : float
         Deformed surface length over the length of its convex hull (1 for a flat surface);
         on the meridian of an axisymmetric body, of the section mirrored about the axis.
+    dominant_mode : int or None
+        Curved bodies: the angular mode k (cos k theta, lobes around the whole section) with
+        the largest Fourier amplitude in the deflection, modes n <= 2 excluded (they are
+        removed as the global shape); None on the rectangle.
     """
 
     fold_amplitude: float
@@ -47,6 +51,7 @@ class FoldMeasures:
     wavelength_mean: float | None
     n_folds: int
     gyrification_index: float
+    dominant_mode: int | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -128,10 +133,15 @@ def measure_folds(
     amplitude = 0.5 * float(np.ptp(deflection))
     h = cortex_thickness
     threshold = prominence * h
-    if grid.mapping.is_flat or grid.periodic:
-        gyri = prominent_peaks(deflection, threshold, grid.periodic)
-    else:  # a meridian: count the gyri of the whole section, theta and 2 pi - theta
-        gyri = prominent_peaks(np.concatenate([deflection, deflection[-2:0:-1]]), threshold, True)
+    section = deflection
+    if not (grid.mapping.is_flat or grid.periodic):  # a meridian: theta and 2 pi - theta
+        section = np.concatenate([deflection, deflection[-2:0:-1]])
+    gyri = prominent_peaks(section, threshold, not grid.mapping.is_flat)
+    mode = None
+    if not grid.mapping.is_flat and amplitude > 0:
+        spectrum = np.abs(np.fft.rfft(section))
+        spectrum[: GLOBAL_MODES + 1] = 0.0
+        mode = int(np.argmax(spectrum))
     sulci = prominent_peaks(-deflection, threshold, grid.periodic)
     along = surface_coordinate(grid, positions)
     length = surface_length(grid, positions) if grid.periodic else None
@@ -153,4 +163,4 @@ def measure_folds(
         gyrification = _arc_length(surface) / _upper_hull_length(surface)
     else:
         gyrification = _closed_hull_gyrification(grid, surface)
-    return FoldMeasures(amplitude, spacing, fft, mean, len(gyri), gyrification)
+    return FoldMeasures(amplitude, spacing, fft, mean, len(gyri), gyrification, mode)

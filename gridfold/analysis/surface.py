@@ -15,12 +15,19 @@ def surface_deflection(grid: MaterialGrid, positions: np.ndarray) -> np.ndarray:
 
     Outward is the reference e_r at each surface node (vertical on the rectangle). What is
     removed is not folding: on the rectangle the mean (uniform thickening of the flat state);
-    on curved grids the angular modes n <= 2 (the ellipse's or ellipsoid's change of overall
-    shape, which dominates the raw displacement): the Fourier modes 0-2 of a periodic
+    on curved grids first the rigid translation the supports leave (the mean displacement of
+    the surface nodes; on a meridian its axial part), which on an ellipse projects onto all
+    odd angular modes, then the angular modes n <= 2 (the ellipse's or ellipsoid's change of
+    overall shape, which dominates the raw displacement): the Fourier modes 0-2 of a periodic
     surface, the least-squares fit of 1, cos theta, cos 2 theta on a meridian.
     """
     nodes = grid.surface_nodes
     displacement = positions[nodes] - grid.node_positions[nodes]
+    if not grid.mapping.is_flat:
+        translation = displacement.mean(axis=0)
+        if grid.axisymmetric:
+            translation[0] = 0.0  # only an axial translation is a rigid motion here
+        displacement = displacement - translation
     t = grid.mapping.tangential_nodes[: len(nodes)]
     r = np.full(len(nodes), grid.mapping.radial_nodes[-1])
     e_r, _ = grid.mapping.frame(t, r)

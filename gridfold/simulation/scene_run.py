@@ -93,6 +93,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "bifurcation_wavelength": result.bifurcation_wavelength,
         "n_folds": folds.n_folds,
         "folds_per_radian": None if setup.grid.mapping.is_flat else folds.n_folds / (2 * np.pi),
+        "dominant_mode": folds.dominant_mode,
         "gyrification_index": folds.gyrification_index,
         "fold_amplitude": folds.fold_amplitude,
         "fold_amplitude_over_thickness": folds.fold_amplitude / h,
