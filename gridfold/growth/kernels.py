@@ -61,25 +61,11 @@ def local_growth_update(
     d_dg = np.empty((2, 2))
     h = np.empty(2)
     norm_old = np.inf
+    cell = (xe, dndx, n_pts, weights, inv_radius)
+    material = (e_r, e_t, mu, kappa, axisymmetric)
     for _ in range(LOCAL_MAX_ITERATIONS):
         gr, gt = np.exp(g[0]), np.exp(g[1])
-        srr, stt = cell_centre_stress_derivatives(
-            xe,
-            dndx,
-            n_pts,
-            weights,
-            inv_radius,
-            gr,
-            gt,
-            e_r,
-            e_t,
-            mu,
-            kappa,
-            axisymmetric,
-            d_dx,
-            d_dg,
-            False,
-        )
+        srr, stt = cell_centre_stress_derivatives(*cell, gr, gt, *material, d_dx, d_dg, False)
         if not np.isfinite(srr):
             return INVERTED
         h[0] = g[0] - g_start[0] - dtau_gamma * (srr * inv_4muf - target_r) - source_dtau / gr
@@ -97,23 +83,7 @@ def local_growth_update(
         norm = max(abs(h[0]), abs(h[1]))
         if norm < LOCAL_TOLERANCE:
             if want_dx:  # dsigma/dx at the solution, once
-                cell_centre_stress_derivatives(
-                    xe,
-                    dndx,
-                    n_pts,
-                    weights,
-                    inv_radius,
-                    gr,
-                    gt,
-                    e_r,
-                    e_t,
-                    mu,
-                    kappa,
-                    axisymmetric,
-                    d_dx,
-                    d_dg,
-                    True,
-                )
+                cell_centre_stress_derivatives(*cell, gr, gt, *material, d_dx, d_dg, True)
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
             return LOCAL_FAILURE
