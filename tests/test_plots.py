@@ -144,6 +144,22 @@ def ellipsoid_run(tmp_path_factory):
     return out, setup.grid
 
 
+def test_an_ellipsoid_run_writes_its_revolved_view(ellipsoid_run, tmp_path):
+    import shutil
+
+    from gridfold.scene import load_scene
+    from gridfold.scene.build import build_setup
+    from gridfold.simulation.scene_run import write_outputs
+
+    run_dir, _ = ellipsoid_run
+    out = tmp_path / "run"
+    shutil.copytree(run_dir, out)
+    scene = load_scene(out / "scene.toml", ["output.figures=true"])
+    written = write_outputs(scene, build_setup(scene)[0], out)
+    assert out / "surface_3d.png" in written
+    _pixels(out / "surface_3d.png")
+
+
 def test_figure_rows_mirror_sections_and_colour_the_revolved_surface(ellipsoid_run, tmp_path):
     from matplotlib import colormaps
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection

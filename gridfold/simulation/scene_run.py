@@ -145,6 +145,13 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
             written.append(path)
         plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
         written.append(out / "surface_profiles.png")
+        if setup.grid.axisymmetric:  # the whole section and the revolved body (figs 8-11)
+            from ..plots.figure_rows import Row, plot_figure_rows
+
+            path = out / "surface_3d.png"
+            columns = ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"]
+            plot_figure_rows([Row(out, setup.grid, scene.meta.description[:40])], columns, path)
+            written.append(path)
     if scene.output.animation:
         from ..plots import animate
 
