@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gridfold.analysis import surface_deflection
+from gridfold.analysis.onset import first_passage
 from gridfold.scene import Scene
 from gridfold.scene.build import build_setup
 
@@ -116,19 +117,6 @@ def run_case(case: str, cells: int, tolerance: float, out: Path, outputs: bool =
     }
 
 
-def passage(taus, values, threshold: float) -> float | None:
-    """First τ at which ``values`` reaches ``threshold`` (linear interpolation)."""
-    taus, values = np.asarray(taus, float), np.asarray(values, float)
-    above = np.nonzero(values >= threshold)[0]
-    if len(above) == 0:
-        return None
-    i = int(above[0])
-    if i == 0:
-        return float(taus[0])
-    t0, t1, v0, v1 = taus[i - 1], taus[i], values[i - 1], values[i]
-    return float(t0 + (threshold - v0) * (t1 - t0) / (v1 - v0))
-
-
 def measure(run: dict) -> dict:
     """Quantities compared between runs, from a run's outputs."""
     summary = run["summary"]
@@ -153,7 +141,7 @@ def measure(run: dict) -> dict:
             None if summary["wavelength_fft"] is None else summary["wavelength_fft"] / h
         ),
         "tau_onset": summary["tau_onset"],
-        "tau_half": passage(hist["tau"], amp, 0.5),
+        "tau_half": first_passage(hist["tau"], amp, 0.5),
         "tau_final": summary["tau_final"],
         "fold_amplitude_h": summary["fold_amplitude_over_thickness"],
         "surface_spacing_h": float(np.min(np.abs(np.diff(reference[:, 0])))) / h

@@ -117,22 +117,17 @@ class BudgetedGrowth(StressDrivenGrowth):
     def _rate_or_retry(self, state, t):
         """evolution_rate from the last stage's displacement, and if Newton fails there, once
         more from the equilibrium of the last accepted state (a failed solve is counted)."""
-        try:
-            return super().evolution_rate(state, t)
-        except ConvergenceError as err:
-            self.counters["equilibrium_solves"] += 1
-            self.counters["newton_iterations"] += err.report.iterations
-            self.failed_solves += 1
-            if self.u_accepted is None or np.array_equal(self.u, self.u_accepted):
-                raise
-            self.u = self.u_accepted.copy()
-        try:
-            return super().evolution_rate(state, t)
-        except ConvergenceError as err:
-            self.counters["equilibrium_solves"] += 1
-            self.counters["newton_iterations"] += err.report.iterations
-            self.failed_solves += 1
-            raise
+        for attempt in range(2):
+            try:
+                return super().evolution_rate(state, t)
+            except ConvergenceError as err:
+                self.counters["equilibrium_solves"] += 1
+                self.counters["newton_iterations"] += err.report.iterations
+                self.failed_solves += 1
+                if attempt or self.u_accepted is None or np.array_equal(self.u, self.u_accepted):
+                    raise
+                self.u = self.u_accepted.copy()
+        raise AssertionError("unreachable")  # the second attempt returns or raises
 
 
 def _nan_like(state):

@@ -91,15 +91,15 @@ def why(summary):
 
 
 def deflection_at(folder, tau):
-    """tau, theta-ordered surface deflection (global modes removed) and fold measures of the
-    snapshot nearest tau."""
+    """tau, theta-ordered surface deflection (global modes removed), fold measures and the
+    cortex thickness h of the snapshot nearest tau."""
     scene = load_scene(Path(folder) / "scene.toml")
     grid = build_setup(scene)[0].grid
     fields = RunFields.read(folder)
     k = fields.index(tau)
     x = fields.positions(k)
-    folds = measure_folds(grid, x, scene.geometry.cortex_thickness)
-    return fields.times[k], surface_deflection(grid, x), folds
+    h = scene.geometry.cortex_thickness
+    return fields.times[k], surface_deflection(grid, x), measure_folds(grid, x, h), h
 
 
 def random_seed_scene(base, overrides, path):
@@ -127,9 +127,8 @@ rows = [
 ]
 for name, s in summaries.items():
     scene = s["scene"]
-    h = scene["geometry"]["cortex_thickness"]
     # measured again on the stored final state (as summary.json does at the end of a run)
-    folds = deflection_at(runs / name, None)[2]
+    _, _, folds, h = deflection_at(runs / name, None)
     rows.append(
         f"| {name} | {scene['geometry']['kind']} | {scene['growth']['gamma_g']:g} | "
         f"{scene['meta']['paper_tau']:g} | {s['tau_final']:.4g} | {why(s)} | {folds.n_folds} | "
@@ -156,7 +155,7 @@ if not args.quick and "order" in args.parts:
         "| Γ_G | rectangle λ/h | ellipse λ/h | ellipsoid λ/h | rectangle < ellipse < ellipsoid |",
         "| ---: | ---: | ---: | ---: | --- |",
     ]
-    for gamma in (0.2, 0.5):  # every body has h = 0.05
+    for gamma in (0.2, 0.5):
         lam = {}
         for base, kind in (
             ("fig2_row2", "rectangle"),
@@ -174,8 +173,8 @@ if not args.quick and "order" in args.parts:
             ]
             scene_file = random_seed_scene(base, settings, runs / f"{label}.toml")
             run_preset(str(scene_file), runs / label)
-            mean = deflection_at(runs / label, None)[2].wavelength_mean
-            lam[kind] = None if mean is None else mean / 0.05
+            _, _, folds, h = deflection_at(runs / label, None)
+            lam[kind] = None if folds.wavelength_mean is None else folds.wavelength_mean / h
         ordered = None not in lam.values() and lam["rectangle"] < lam["ellipse"] < lam["ellipsoid"]
         lines.append(
             f"| {gamma:g} | {fmt(lam['rectangle'])} | {fmt(lam['ellipse'])} | "
@@ -193,13 +192,13 @@ if not args.quick and "inner-radius" in args.parts:
     for radius in (0.2, 0.1, 0.35):
         label = f"rin_{radius:g}"
         run_preset("fig7_row2", runs / label, [*common, f"geometry.inner_radius={radius}"])
-        tau, profile, folds = deflection_at(runs / label, None)
+        tau, profile, folds, h = deflection_at(runs / label, None)
         if reference is None:
             reference = profile  # the same surface nodes: the grid differs only in the core
         diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
         lines.append(
-            f"| {radius:g} | {tau:.3g} | {folds.n_folds} | {folds.wavelength_mean / 0.05:.3g} | "
-            f"{folds.fold_amplitude / 0.05:.3f} | {diff:.3f} |"
+            f"| {radius:g} | {tau:.3g} | {folds.n_folds} | {folds.wavelength_mean / h:.3g} | "
+            f"{folds.fold_amplitude / h:.3f} | {diff:.3f} |"
         )
     sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
 
@@ -215,10 +214,10 @@ if not args.quick and "viscosity" in args.parts:
         if plain["converged"]:
             continue
         tau_stop = plain["tau_final"]
-        _, reference, folds = deflection_at(runs / name, tau_stop)
+        _, reference, folds, h = deflection_at(runs / name, tau_stop)
         lines.append(
             f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | {folds.n_folds} | "
-            f"{folds.wavelength_mean / 0.05:.3g} | {folds.fold_amplitude / 0.05:.3f} | 0 |"
+            f"{folds.wavelength_mean / h:.3g} | {folds.fold_amplitude / h:.3f} | 0 |"
         )
         for viscosity in (1e-4, 1e-3):
             label = f"{name}_viscosity{viscosity:g}"
@@ -230,9 +229,8 @@ if not args.quick and "viscosity" in args.parts:
                 f"run.tau_end={tau_stop + 0.05:.4f}",
             ]
             s = run_preset(name, runs / label, overrides)
-            tau, profile, folds = deflection_at(runs / label, tau_stop)
+            tau, profile, folds, h = deflection_at(runs / label, tau_stop)
             diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
-            h = s["scene"]["geometry"]["cortex_thickness"]
             lines.append(
                 f"| {name} | {viscosity:g} | {s['tau_final']:.4g} | {why(s)} | {tau:.4g} | "
                 f"{folds.n_folds} | {fmt(folds.wavelength_mean / h)} | "

@@ -123,9 +123,9 @@ class HyperelasticOperator:
         (:mod:`gridfold.mechanics.ordering`), computed once."""
         return dof_ordering(self.grid, self.dofs.free_mask)
 
-    @property
+    @functools.cached_property
     def min_cell_size(self) -> float:
-        """Shortest reference cell edge."""
+        """Shortest reference cell edge (the grid is fixed: computed once)."""
         xe = self.grid.node_positions[self.grid.connectivity]
         return float(np.linalg.norm(xe - np.roll(xe, 1, axis=1), axis=-1).min())
 

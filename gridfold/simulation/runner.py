@@ -285,7 +285,7 @@ def run_growth(
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
         last = getattr(solver, "last_accepted", None)
-        if last is not None and last[0] == tau_final and not writer.times[-1:] == [tau_final]:
+        if last is not None and last[0] == tau_final and writer.times[-1:] != [tau_final]:
             # store the last converged state, where the run stopped (a failed step has left
             # its own growth in the operator)
             growth = np.exp(last[1])
