@@ -6,12 +6,24 @@ parallelism are switched here (or by the environment variables below), never per
 ``GRIDFOLD_NUMBA_CACHE`` (default ``1``) caches compiled kernels on disk;
 ``GRIDFOLD_NUMBA_FASTMATH`` (default ``0``) allows reassociation. Fastmath is off by default
 because the finite-difference tests of the tangent compare to 1e-6 and must not depend on it.
+
+Numba keys its disk cache per source file (path, mtime and size), but a kernel compiled in one
+file inlines the helpers of another: after an edit of ``mechanics/kernels.py`` the cached
+machine code of ``growth/kernels.py`` would still hold the old helpers, and one process could
+run a fresh kernel beside a stale one. gridfold's kernels are therefore cached in a directory
+named after a hash of *all* kernel sources and the package version,
+:func:`kernel_cache_dir`, below ``$NUMBA_CACHE_DIR`` if set, else below the user cache
+(``$XDG_CACHE_HOME`` or ``~/.cache``)``/gridfold/numba``. Any kernel edit selects a new, empty
+directory.
 """
 
+import hashlib
 import os
 import types
+from pathlib import Path
 
 import numba
+from numba.core import caching
 
 
 def _flag(name: str, default: str) -> bool:
@@ -23,6 +35,81 @@ JIT_SETTINGS = {
     "fastmath": _flag("GRIDFOLD_NUMBA_FASTMATH", "0"),
     "nogil": True,
 }
+
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def kernel_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
+    """The source files whose machine code can end up in a compiled kernel: this module and
+    every module of the package that compiles through it, sorted."""
+    sources = {Path(__file__).resolve()}
+    for path in package_dir.rglob("*.py"):
+        if "_jit import" in path.read_text(encoding="utf-8"):
+            sources.add(path.resolve())
+    return sorted(sources)
+
+
+def kernel_source_hash(sources: list[Path], version: str) -> str:
+    """A short hash of the contents of ``sources`` (and their names relative to each other)
+    and of ``version``."""
+    digest = hashlib.sha256(version.encode())
+    for path in sources:
+        digest.update(path.name.encode())  # two kernels.py files: names and contents both count
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def kernel_cache_dir() -> Path:
+    """Where gridfold's compiled kernels are cached (see the module docstring)."""
+    from_env = os.environ.get("NUMBA_CACHE_DIR")
+    if from_env:
+        base = Path(from_env)
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gridfold"
+        base = base / "numba"
+    return base / f"gridfold-{kernel_source_hash(kernel_sources(), _package_version())}"
+
+
+def _package_version() -> str:
+    # read from the package's __init__ without importing it (this module is imported by it)
+    text = (PACKAGE_DIR / "__init__.py").read_text(encoding="utf-8")
+    for line in text.splitlines():
+        if line.startswith("__version__"):
+            return line.split("=", 1)[1].strip().strip("\"'")
+    return "unknown"
+
+
+class _SourceHashCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
+    """Numba cache locator for gridfold's own kernels: :func:`kernel_cache_dir`, so that the
+    cache of every kernel changes when any kernel source does. Other packages' functions are
+    left to Numba's own locators."""
+
+    cache_dir: Path | None = None
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(self.cache_dir / self.get_suitable_cache_subpath(py_file))
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        try:
+            inside = Path(py_file).resolve().is_relative_to(PACKAGE_DIR)
+        except (OSError, ValueError):
+            return None
+        if not inside:
+            return None
+        if cls.cache_dir is None:
+            cls.cache_dir = kernel_cache_dir()
+        return super().from_function(py_func, py_file)
+
+
+if _SourceHashCacheLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, _SourceHashCacheLocator)
 
 
 def jit(func=None, *, parallel: bool = False, **kwargs):

@@ -1,0 +1,62 @@
+"""The kernel cache is keyed on all kernel sources (gridfold._jit)."""
+
+import numba
+import pytest
+
+from gridfold import _jit
+from gridfold.mechanics import kernels
+
+
+def _write_sources(directory, texts):
+    paths = []
+    for name, text in texts.items():
+        path = directory / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        paths.append(path)
+    return sorted(paths)
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        {"b/kernels.py": "y = 2  # edited helper\n"},  # a helper another kernel inlines
+        {"a/kernels.py": "x = 1 \n"},  # one byte of one file
+    ],
+)
+def test_hash_changes_with_any_kernel_source(tmp_path, edit):
+    texts = {"a/kernels.py": "x = 1\n", "b/kernels.py": "y = 2\n"}
+    before = _jit.kernel_source_hash(_write_sources(tmp_path / "old", texts), "0.1.0")
+    after = _jit.kernel_source_hash(_write_sources(tmp_path / "new", texts | edit), "0.1.0")
+    assert before != after
+
+
+def test_hash_changes_with_version_and_is_stable(tmp_path):
+    sources = _write_sources(tmp_path, {"k.py": "z = 3\n"})
+    assert _jit.kernel_source_hash(sources, "0.1.0") == _jit.kernel_source_hash(sources, "0.1.0")
+    assert _jit.kernel_source_hash(sources, "0.1.0") != _jit.kernel_source_hash(sources, "0.2.0")
+
+
+def test_every_compiling_module_is_a_source():
+    names = {str(p.relative_to(_jit.PACKAGE_DIR)) for p in _jit.kernel_sources()}
+    assert {"_jit.py", "mechanics/kernels.py"} <= names
+
+
+@pytest.mark.skipif(not _jit.JIT_SETTINGS["cache"], reason="disk cache switched off")
+def test_gridfold_kernels_cache_below_the_hashed_directory():
+    dispatchers = [
+        v for v in vars(kernels).values() if isinstance(v, numba.core.registry.CPUDispatcher)
+    ]
+    assert dispatchers
+    expected = _jit.kernel_cache_dir()
+    assert expected.name.startswith("gridfold-")
+    for dispatcher in dispatchers:
+        assert str(dispatcher._cache._cache_path).startswith(str(expected))
+
+
+def test_other_functions_keep_numbas_locators(tmp_path):
+    outside = tmp_path / "elsewhere.py"
+    outside.write_text("def f():\n    return 1\n")
+    namespace = {}
+    exec(compile(outside.read_text(), str(outside), "exec"), namespace)
+    assert _jit._SourceHashCacheLocator.from_function(namespace["f"], str(outside)) is None
