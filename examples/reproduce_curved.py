@@ -26,9 +26,9 @@ from gridfold.analysis.folds import measure_folds
 from gridfold.analysis.surface import surface_deflection
 from gridfold.plots import RunFields
 from gridfold.plots.figure_rows import Row, plot_figure_rows
+from gridfold.runs.batch import run_preset, write_generated
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
-from gridfold.simulation.batch import run_preset, write_generated
 
 FIGURES = {
     "fig6": (["fig6a", "fig6b"], ["G_t", "sigma_rr"]),

@@ -26,9 +26,9 @@ from matplotlib.image import imread
 from gridfold.analysis.onset import first_passage
 from gridfold.plots import plot_panels
 from gridfold.plots.theory import plot_wavelength_curves
+from gridfold.runs.batch import run_preset, write_generated
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
-from gridfold.simulation.batch import run_preset, write_generated
 
 FIG2 = ["fig2_row1", "fig2_row2", "fig2_row3", "fig2_row4"]
 FIG5 = ["fig5_row1", "fig5_row2", "fig5_row3", "fig5_row4"]

@@ -2,7 +2,10 @@
 
 The package mirrors the model: :mod:`gridfold.grids` (material grid and its mapping to the
 reference domain) → :mod:`gridfold.mechanics` (discrete hyperelastic energy, kernels, Newton)
-→ growth → scene → simulation → analysis, io, plots → :mod:`gridfold.cli`.
+→ growth → analysis, io, plots → simulation → scene → the application layer (scene runs,
+sweeps, comparisons) → :mod:`gridfold.cli`. ``lint-imports`` holds this order.
 """
 
-__version__ = "0.1.0"
+from ._version import __version__
+
+__all__ = ["__version__"]

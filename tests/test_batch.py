@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from gridfold.simulation.batch import finished_summary, wanted_scene, write_generated
+from gridfold.runs.batch import finished_summary, wanted_scene, write_generated
 
 
 @pytest.mark.parametrize(

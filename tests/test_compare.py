@@ -11,10 +11,10 @@ from scipy.interpolate import RegularGridInterpolator
 from scipy.spatial import Delaunay
 
 from gridfold.cli import main as gridfold_main
+from gridfold.cli.compare import add_parser
 from gridfold.compare import (
     CELL_FIELDS,
     CompareError,
-    add_parser,
     compare_run,
     load_reference,
     locate,

@@ -129,8 +129,8 @@ def test_wrong_grid_is_rejected(run, tmp_path):
 # --- rows like the paper's figures 6-11 ---------------------------------------------------
 @pytest.fixture(scope="module")
 def ellipsoid_run(tmp_path_factory):
+    from gridfold.runs.scene_run import run_scene
     from gridfold.scene import load_scene
-    from gridfold.simulation.scene_run import run_scene
 
     out = tmp_path_factory.mktemp("ellipsoid")
     overrides = [
@@ -147,9 +147,9 @@ def ellipsoid_run(tmp_path_factory):
 def test_an_ellipsoid_run_writes_its_revolved_view(ellipsoid_run, tmp_path):
     import shutil
 
+    from gridfold.runs.scene_run import write_outputs
     from gridfold.scene import load_scene
     from gridfold.scene.build import build_setup
-    from gridfold.simulation.scene_run import write_outputs
 
     run_dir, _ = ellipsoid_run
     out = tmp_path / "run"

@@ -7,13 +7,13 @@ import pytest
 
 pytest.importorskip("dask.distributed")
 
+from gridfold.cli.sweep import add_parser
 from gridfold.scene import SceneError
 from gridfold.sweep import (
     PHASE_PLOT,
     TABLE_NAME,
     TASK_FILE,
     WAVELENGTH_PLOT,
-    add_parser,
     parse_axis,
     plan_sweep,
     plot_phase_map,
@@ -155,14 +155,14 @@ def test_sweep_on_a_local_cluster(tmp_path, capsys, grid, failing, error, smooth
 
 def test_a_changed_scene_is_not_skipped(tmp_path):
     """A finished run folder whose scene.toml differs from the plan's scene runs again."""
-    from gridfold.sweep import _finished, run_task
+    from gridfold.sweep import finished, run_task
 
     task = plan_sweep(
         "default", [parse_axis("run.tau_end=0.002")], [*TINY, "run.snapshots=[]"], tmp_path
     )[0]
     record = run_task(task.scene_toml, str(task.out_dir))
     assert record["status"] == "ok" and record["summary"]["tau_onset"] is None
-    assert _finished(task)["tau_final"] == pytest.approx(0.002)
+    assert finished(task)["tau_final"] == pytest.approx(0.002)
     other = plan_sweep(
         "default",
         [parse_axis("run.tau_end=0.002")],
@@ -170,7 +170,7 @@ def test_a_changed_scene_is_not_skipped(tmp_path):
         tmp_path,
     )[0]
     assert other.out_dir == task.out_dir
-    assert _finished(other) is None
+    assert finished(other) is None
 
 
 def _rows(states):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from ..grids import MaterialGrid
 from .peaks import prominent_peaks
@@ -78,8 +79,6 @@ def _vertex(along: np.ndarray, values: np.ndarray, i: int, length: float | None)
 
 def _closed_hull_gyrification(grid: MaterialGrid, surface: np.ndarray) -> float:
     """Surface length over hull length of a curved section (closed, or a mirrored meridian)."""
-    from scipy.spatial import ConvexHull
-
     if grid.periodic:
         closed = np.vstack([surface, surface[:1]])
         return _arc_length(closed) / ConvexHull(surface).area  # .area: perimeter in 2D

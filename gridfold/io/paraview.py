@@ -16,13 +16,12 @@ import tempfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-import h5py
 import meshio
 import numpy as np
 
 from ..grids import MaterialGrid
 from .atomic import _atomic
-from .fields import FIELD_LABELS
+from .fields import FIELD_LABELS, RunFields
 
 PARAVIEW_DIR = "paraview"
 """Sub-folder of the run folder holding the VTU files."""
@@ -85,29 +84,13 @@ def write_paraview(run_dir, grid: MaterialGrid | None = None) -> Path:
         If ``grid`` does not match the grid stored in the file.
     """
     run_dir = Path(run_dir)
-    source = run_dir / "fields.h5"
-    if not source.is_file():
-        msg = f"no fields.h5 in {run_dir}"
-        raise FileNotFoundError(msg)
-    with h5py.File(source, "r") as handle:
-        times = np.asarray(handle["times"][:], dtype=float)
-        data = np.asarray(handle["data"][:], dtype=float)
-        displacement = np.asarray(handle["displacement"][:], dtype=float)
-        reference = np.asarray(handle["node_positions"][:], dtype=float)
-        connectivity = np.asarray(handle["connectivity"][:], dtype=np.int64)
-
+    snapshots = RunFields.read(run_dir, allow_empty=True)
+    times, data, displacement = snapshots.times, snapshots.data, snapshots.displacement
+    reference, connectivity = snapshots.node_positions, snapshots.connectivity
     n_cells = connectivity.shape[0]
     material = None
     if grid is not None:
-        if grid.n_cells != n_cells or grid.node_positions.shape != reference.shape:
-            msg = (
-                f"grid ({grid.n_cells} cells, {grid.n_nodes} nodes) does not match fields.h5 "
-                f"({n_cells} cells, {reference.shape[0]} nodes)"
-            )
-            raise ValueError(msg)
-        if not np.allclose(grid.node_positions, reference):
-            msg = "grid node positions differ from those stored in fields.h5"
-            raise ValueError(msg)
+        snapshots.check_grid(grid)
         material = np.asarray(grid.cell_material, dtype=np.int32)
 
     out_dir = run_dir / PARAVIEW_DIR

@@ -1,8 +1,9 @@
 """Scenes: the TOML description of one simulation case, validated before any work is done.
 
 :mod:`~gridfold.scene.schema` holds the structure (one frozen dataclass per section, one per
-effect type), :mod:`~gridfold.scene.validate` the checks, :mod:`~gridfold.scene.load` the
-readers, and ``presets/`` one TOML file per case of the paper.
+effect type), :mod:`~gridfold.scene.validate` the checks, :mod:`~gridfold.scene.resolved` the
+validated :class:`Scene`, :mod:`~gridfold.scene.load` the readers, :mod:`~gridfold.scene.build`
+the objects that simulate a scene, and ``presets/`` one TOML file per case of the paper.
 """
 
 from .load import (
@@ -14,6 +15,7 @@ from .load import (
     preset_path,
     preset_text,
 )
+from .resolved import Scene
 from .schema import (
     EFFECTS,
     SECTIONS,
@@ -30,7 +32,6 @@ from .schema import (
     Output,
     RandomPerturbation,
     Run,
-    Scene,
     SceneError,
     Solver,
     TargetStressTracking,

@@ -10,7 +10,8 @@ from ..grids.curved import ellipse_grid, ellipsoid_grid
 from ..mechanics import Material, rectangle_conditions
 from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
-from .schema import Scene, SceneError
+from .resolved import Scene
+from .schema import SceneError
 
 BUILT_KINDS = ("rectangle", "ellipse", "ellipsoid")
 _CURVED = {

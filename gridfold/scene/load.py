@@ -9,7 +9,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from .schema import Scene, SceneError, format_value
+from .resolved import Scene
+from .schema import SceneError, format_value
 from .validate import suggest
 
 __all__ = [

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from ..analysis import fold_amplitude
 from ..analysis.onset import first_passage
@@ -144,8 +145,6 @@ class Progress:
     """A tqdm bar over tau with the step size, Newton iterations and fold amplitude."""
 
     def __init__(self, tau_start: float, tau_end: float, history: History, enabled=True):
-        from tqdm.auto import tqdm
-
         self.bar = tqdm(
             total=tau_end,
             initial=tau_start,

@@ -12,7 +12,7 @@ import numpy as np
 import pde
 from pde import Controller
 
-from .. import __version__
+from .._version import __version__
 from ..grids import MaterialGrid
 from ..growth import Effect, GrowthLaw, GrowthModel, ImplicitGrowthSolver, StressDrivenGrowth
 from ..io import write_json_atomic

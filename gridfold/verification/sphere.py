@@ -39,6 +39,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from ..grids.curved import ellipsoid_grid
+from ..grids.material_grid import CORTEX
+from ..mechanics import ConvergenceError, HyperelasticOperator, Material, NewtonSolver
+from ..mechanics.supports import ellipsoid_conditions
+
 
 @dataclass(frozen=True)
 class SphereProblem:
@@ -300,11 +305,6 @@ def sphere_operator(
     tuple
         (grid, operator, positions).
     """
-    from ..grids.curved import ellipsoid_grid
-    from ..grids.material_grid import CORTEX
-    from ..mechanics import ConvergenceError, HyperelasticOperator, Material, NewtonSolver
-    from ..mechanics.supports import ellipsoid_conditions
-
     if problem.inner_radius <= 0:
         raise ValueError("the meridian grid needs a cavity, inner_radius > 0")
     grid = ellipsoid_grid(

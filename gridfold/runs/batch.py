@@ -9,12 +9,13 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..io.atomic import write_text_atomic
+from ..scene import load_scene
+
 
 def wanted_scene(name: str, overrides: Sequence[str]) -> dict:
     """The resolved scene of ``name`` with ``--set`` ``overrides``, as ``summary.json`` stores it
     (JSON turns tuples into lists)."""
-    from ..scene import load_scene
-
     return json.loads(json.dumps(load_scene(name, list(overrides)).to_dict()))
 
 
@@ -67,8 +68,6 @@ GENERATED = ("<!-- generated -->", "<!-- /generated -->")
 def write_generated(path, text: str) -> None:
     """Put ``text`` between the ``<!-- generated -->`` markers of the Markdown file ``path``
     (appended with the markers if it has none), keeping what is written around them."""
-    from ..io.atomic import write_text_atomic
-
     path = Path(path)
     start, end = GENERATED
     old = path.read_text() if path.exists() else ""

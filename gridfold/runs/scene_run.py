@@ -7,10 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
+from ..analysis.folds import measure_folds
+from ..analysis.stress_patterns import stress_pattern
 from ..io import write_json_atomic
 from ..io.atomic import write_text_atomic
-from .runner import GrowthSetup, RunResult, RunSettings, run_growth
+from ..io.fields import RunFields
+from ..io.paraview import write_paraview
+from ..plots import animate, plot_panels, plot_surface_profiles
+from ..plots.figure_rows import Row, plot_figure_rows
+from ..scene.build import build_setup
+from ..simulation import GrowthSetup, RunResult, RunSettings, run_growth
+from ..theory import predict
 
 
 def run_scene(
@@ -44,8 +52,6 @@ def run_scene(
     tuple
         (summary dict, RunResult, GrowthSetup, paths of the optional outputs written).
     """
-    from ..scene.build import build_setup
-
     out = Path(out_dir)
     setup, settings = build_setup(scene)
     settings.progress = progress
@@ -64,10 +70,6 @@ def run_scene(
 
 def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
     """The numbers of ``summary.json`` (see the README for each key)."""
-    from ..analysis.folds import measure_folds
-    from ..analysis.stress_patterns import stress_pattern
-    from ..theory import predict
-
     folds = measure_folds(setup.grid, result.positions, setup.cortex_thickness)
     stress = last_stress(result.out_dir)
     wavelength = folds.wavelength_spacing
@@ -115,16 +117,11 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
 
 def last_stress(out_dir) -> dict | None:
     """Cell stresses of the last state stored in ``fields.h5`` (None if there is none)."""
-    import h5py
-
     path = Path(out_dir) / "fields.h5"
     if not path.exists():
         return None
-    with h5py.File(path) as f:
-        if len(f["times"]) == 0:
-            return None
-        data = f["data"][-1]
-    return {"rr": data[2].ravel(), "tt": data[3].ravel(), "rt": data[4].ravel()}
+    stored = RunFields.read(path, allow_empty=True)
+    return stored.stress(len(stored) - 1) if len(stored) else None
 
 
 def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
@@ -132,12 +129,8 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
     out = Path(out)
     written = []
     if scene.output.paraview:
-        from ..io.paraview import write_paraview
-
         written.append(write_paraview(out, setup.grid))
     if scene.output.figures:
-        from ..plots import plot_panels, plot_surface_profiles
-
         for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
             suffix = "" if tau is None else f"_tau{tau:g}"
             path = out / f"panels{suffix}.png"
@@ -146,14 +139,10 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
         plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
         written.append(out / "surface_profiles.png")
         if setup.grid.axisymmetric:  # the whole section and the revolved body (figs 8-11)
-            from ..plots.figure_rows import Row, plot_figure_rows
-
             path = out / "surface_3d.png"
             columns = ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"]
             plot_figure_rows([Row(out, setup.grid, scene.meta.description[:40])], columns, path)
             written.append(path)
     if scene.output.animation:
-        from ..plots import animate
-
         written.append(animate(out, setup.grid, out / "folding.gif"))
     return written

@@ -1,0 +1,93 @@
+"""``gridfold run [SCENE | NAME] [--out DIR] [--set key=value ...]``, ``gridfold run --resume
+DIR``: run a scene into a folder."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .._version import __version__
+from ..runs.scene_run import run_scene
+from ..scene import SceneError, load_scene
+from ..scene.build import build_setup
+from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run the scene of ``args``; exit code 0 done, 1 failed, 130 interrupted, 2 usage."""
+    if args.resume:
+        out = Path(args.resume)
+        if args.scene or args.set:
+            return fail("--resume continues DIR with its own scene.toml: give no SCENE or --set")
+        if not (out / "scene.toml").exists():
+            return fail(f"--resume {out}: no scene.toml there (not a gridfold run folder)")
+    try:
+        if args.resume:
+            scene, name = load_scene(out / "scene.toml"), out.name
+        else:
+            name = scene_name(args.scene or DEFAULT_SCENE)
+            scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
+            out = Path(args.out) if args.out else Path(RUNS_FOLDER) / name
+        build_setup(scene)  # a scene that cannot be built fails here, before any output
+    except SceneError as err:
+        return fail(str(err))
+
+    def announce(setup, settings):
+        print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
+        print(
+            f"  {setup.grid.shape[0]} x {setup.grid.shape[1]} cells, tau_end = "
+            f"{settings.tau_end}, stepper {settings.stepper}; outputs in {out}/"
+        )
+
+    summary, result, _, written = run_scene(
+        scene,
+        out,
+        resume=args.resume is not None,
+        progress=not args.no_progress,
+        announce=announce,
+    )
+    if result.interrupted:
+        print(
+            f"stopped at tau = {result.tau_final:.5g}; continue with: gridfold run --resume {out}"
+        )
+        return 130
+    if not result.converged:
+        print(
+            f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}\n"
+            f"the last good state is in {out / 'checkpoint.npz'} and ends fields.h5"
+            + "".join(f", {p.name}" for p in written),
+            file=sys.stderr,
+        )
+        return 1
+    lam = summary["wavelength_over_thickness"]
+    print(
+        f"reached tau = {result.tau_final:.5g} ({result.stop_reason}); {summary['dofs']} "
+        f"unknowns, fold amplitude {summary['fold_amplitude_over_thickness']:.3g} h, "
+        f"{summary['n_folds']} folds, lambda/h = {'-' if lam is None else f'{lam:.3g}'} "
+        f"(closed form eq 11: {summary['predicted_wavelength_over_thickness']:.3g}); "
+        f"{summary['n_newton_iterations']} Newton iterations, {result.wall_time_s:.1f} s"
+    )
+    print(
+        f"outputs in {out}/: summary.json, fields.h5, history.json, checkpoint.npz, "
+        f"scene.toml" + "".join(f", {p.name}" for p in written)
+    )
+    return 0
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``gridfold run`` on an argparse subparsers object."""
+    run = subparsers.add_parser("run", help="run a scene (default: the figure 2 row 2 rectangle)")
+    run.add_argument("scene", nargs="?", help="a scene file or a built-in name (gridfold scenes)")
+    run.add_argument("--out", help=f"output folder (default: {RUNS_FOLDER}/NAME)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene value (repeatable), e.g. growth.gamma_g=2.5e-4",
+    )
+    run.add_argument("--resume", metavar="DIR", help="continue the stopped run in DIR")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=run_command)
+    return run
