@@ -41,12 +41,12 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import h5py
 import numpy as np
 from scipy.optimize import brentq
 
 from gridfold.analysis import surface_deflection
 from gridfold.analysis.onset import first_passage
+from gridfold.io.fields import RunFields
 from gridfold.scene import Scene
 from gridfold.scene.build import build_setup
 
@@ -124,8 +124,7 @@ def measure(run: dict) -> dict:
     setup, _ = build_setup(scene)
     grid = setup.grid
     h = scene.geometry.cortex_thickness
-    with h5py.File(Path(run["out"]) / "fields.h5", "r") as f:
-        disp = np.asarray(f["displacement"][-1])
+    disp = RunFields.read(run["out"]).displacement[-1]
     positions = grid.node_positions + disp
     deflection = surface_deflection(grid, positions)
     reference = grid.node_positions[grid.surface_nodes]

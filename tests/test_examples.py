@@ -1,30 +1,96 @@
-"""Every example runs (the slow ones only with --runslow), with small settings where it has
-them, writing into a temporary folder."""
+"""The numbered examples are tests: each is imported and its results are checked; the long
+reproduction scripts (scripts/) run with their quick settings (slow)."""
 
+import importlib.util
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.py"))
-FAST = {"cantilever_locking.py"}
-ARGS = {
+ROOT = Path(__file__).parents[1]
+SCRIPTS = {
     "reproduce_rectangle.py": ["--quick", "--runs", "runs", "--docs", "docs"],
     "reproduce_curved.py": ["--quick", "--runs", "runs", "--docs", "docs"],
-    "cross_validate_fipy.py": ["--quick"],
 }
 
 
-@pytest.mark.parametrize(
-    "path",
-    [p if p.name in FAST else pytest.param(p, marks=pytest.mark.slow) for p in EXAMPLES],
-    ids=lambda p: p.name,
-)
-def test_example_runs(path, tmp_path):
+def load_example(name: str):
+    """Import ``examples/<name>.py`` as a module (its results are module values)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_example_is_checked_here():
+    examples = sorted(p.stem for p in (ROOT / "examples").glob("ex*.py"))
+    tested = sorted(n[len("test_") :] for n in globals() if n.startswith("test_ex"))
+    assert examples == tested
+
+
+def test_ex01_patch_test():
+    """A linear field on the boundary gives x = F X and the exact uniform stress inside (to the
+    Newton tolerance 1e-12: errors ~1e-13, 1e-9 leaves room for rounding)."""
+    ex = load_example("ex01_patch_test")
+    assert ex.report.converged and ex.n_interior > 50
+    assert ex.position_error < 1e-9
+    assert ex.stress_error < 1e-9
+    assert abs(ex.exact_stress[0, 1]) > 0.01  # the shear part is tested, not just zeros
+
+
+def test_ex02_confined_layer():
+    """Homogeneous layers: surface height and cortex stress exact to the Newton tolerance."""
+    ex = load_example("ex02_confined_layer")
+    assert ex.exact_cortex_stress < 0  # the grown cortex is compressed: what folds it
+    assert ex.height_error < 1e-10
+    assert ex.cortex_stress_error < 1e-8
+
+
+def test_ex03_cantilever():
+    """Second order without volumetric locking: observed order >= 1.7 at both bulk ratios
+    (1.81, 1.80 measured), and the nearly incompressible error within 15 % of the
+    compressible one at every resolution (ratio 1.11-1.13 measured)."""
+    ex = load_example("ex03_cantilever")
+    for order in ex.orders.values():
+        assert order >= 1.7
+    ratio = ex.errors[1e4] / ex.errors[10.0]
+    assert np.all((ratio > 0.85) & (ratio < 1.15))
+    assert np.abs(ex.errors[10.0][-1]) < 0.005
+
+
+@pytest.mark.slow
+def test_ex04_sphere():
+    """Second order away from the axis and in rms (as tests/test_sphere.py), errors below 1 %
+    at the finest grid."""
+    ex = load_example("ex04_sphere")
+    for key in ("rms_u", "rms_rr", "rms_tt", "rms_phi"):
+        assert ex.orders[key] >= 1.8, key
+    for key in ("u_far", "rr_far", "tt_far", "phi_far"):
+        assert ex.orders[key] >= 1.6, key
+    assert ex.rows[-1]["rms_u"] < 0.01 and ex.rows[-1]["rr_far"] < 0.01
+
+
+@pytest.mark.slow
+def test_ex05_quick_fold(tmp_path):
+    """The quick fold stops at one cortex thickness of relief with sulci to measure."""
+    ex = load_example("ex05_quick_fold")
+    run = ex.main(tmp_path / "run")
+    summary = run.summary
+    assert run.converged
+    assert summary["stop_reason"].startswith("fold amplitude")
+    assert summary["fold_amplitude_over_thickness"] >= 1.0
+    assert summary["n_folds"] >= 1
+    assert 0 < summary["tau_final"] < run.scene.run.tau_end
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_script_runs(name, tmp_path):
     env = {**os.environ, "MPLBACKEND": "agg"}
-    command = [sys.executable, str(path), *ARGS.get(path.name, [])]
+    command = [sys.executable, str(ROOT / "scripts" / name), *SCRIPTS[name]]
     result = subprocess.run(
         command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=3600
     )

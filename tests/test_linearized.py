@@ -50,7 +50,7 @@ def test_fipy_rates_match_exact_rates_nearly_incompressible():
 def test_cross_validation_quick_agrees_with_gridfold(tmp_path):
     """Γ_G = 2.5e-3 on coarse grids: wavelength within 10 %, onset τ within 15 % (issue 7)."""
     spec = importlib.util.spec_from_file_location(
-        "cross_validate_fipy", ROOT / "examples" / "cross_validate_fipy.py"
+        "cross_validate_fipy", ROOT / "scripts" / "cross_validate_fipy.py"
     )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -1,5 +1,5 @@
 """``gridfold run [SCENE | NAME] [--out DIR] [--set key=value ...]``, ``gridfold run --resume
-DIR``: run a scene into a folder."""
+DIR``: run a scene into a folder, through the Python API (:func:`gridfold.run`)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .._version import __version__
-from ..runs.scene_run import run_scene
+from ..runs.api import run
 from ..scene import SceneError, load_scene
 from ..scene.build import build_setup
 from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
@@ -40,13 +40,14 @@ def run_command(args: argparse.Namespace) -> int:
             f"{settings.tau_end}, stepper {settings.stepper}; outputs in {out}/"
         )
 
-    summary, result, _, written = run_scene(
+    output = run(
         scene,
         out,
         resume=args.resume is not None,
         progress=not args.no_progress,
         announce=announce,
     )
+    summary, result, written = output.summary, output.result, output.written
     if result.interrupted:
         print(
             f"stopped at tau = {result.tau_final:.5g}; continue with: gridfold run --resume {out}"

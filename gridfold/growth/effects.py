@@ -5,22 +5,39 @@ an additive radial source S of dG_r/dtau (eqs 13, 15), a per-cell target tangent
 (eq 14), or the cortex growth (eq 16). An effect that is not requested has no object, no
 array and no kernel work (the kernel receives an empty array and skips it once, outside its
 loop).
+
+Each effect's parameters are declared here once, with their defaults, one-line descriptions
+and allowed ranges (:func:`parameter`); the scene schema derives its ``[[effects]]`` tables
+from these classes (:data:`gridfold.scene.schema.EFFECTS`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..grids import CORTEX, MaterialGrid
 
 
+def parameter(default: Any, description: str, **limits: float) -> Any:
+    """A dataclass field for an effect parameter: its default, a one-line description and its
+    allowed range (``gt``, ``ge``, ``lt``, ``le``), as the scene schema reads them."""
+    return field(default=default, metadata={"description": description, **limits})
+
+
 class Effect:
-    """Base class; subclasses register under :attr:`type`."""
+    """Base class; subclasses register under :attr:`type`.
+
+    Class attributes: ``type`` (the scene's ``[[effects]] type``), ``equation`` (of the
+    paper), ``summary`` (one line), ``needs_core_growth`` (acts on the stress-dependent core
+    growth of eq 10, so it needs ``growth.core = "stress"``).
+    """
 
     type: ClassVar[str] = ""
+    equation: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
     registry: ClassVar[dict[str, type[Effect]]] = {}
     needs_core_growth: ClassVar[bool] = True
 
@@ -28,15 +45,6 @@ class Effect:
         super().__init_subclass__(**kwargs)
         if cls.type:
             Effect.registry[cls.type] = cls
-
-    @classmethod
-    def from_dict(cls, data: dict) -> Effect:
-        data = dict(data)
-        name = data.pop("type", None)
-        if name not in cls.registry:
-            msg = f"unknown effect type {name!r}; choose one of {sorted(cls.registry)}"
-            raise ValueError(msg)
-        return cls.registry[name](**data)
 
     def bind(self, grid: MaterialGrid, gamma_g: float, beta: float) -> None:
         """Precompute per-cell data on ``grid``."""
@@ -92,15 +100,26 @@ class BandImperfection(RampedSource):
     """
 
     type: ClassVar[str] = "band_imperfection"
-    half_width: float = 0.05
-    duration: float = 0.01
-    amplitude: float | None = None
+    equation: ClassVar[str] = "eq 13"
+    summary: ClassVar[str] = "small radial core growth in a narrow central band (imperfection)"
+    half_width: float = parameter(
+        0.05,
+        "band half-width δ: length on the rectangle (|x| < δ), radians on curved kinds (|θ| < δ)",
+        gt=0,
+    )
+    duration: float = parameter(0.01, "F acts for τ < duration", gt=0)
+    amplitude: float | None = parameter(
+        None, "F = amplitude·τ in the band; null means 1/Γ_G as eq 13"
+    )
+
+    def amplitude_for(self, gamma_g: float) -> float:
+        """The band's F0: ``amplitude``, or 1/Γ_G (eq 13) when it is None."""
+        return 1.0 / gamma_g if self.amplitude is None else self.amplitude
 
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates
         inside = np.abs(grid.mapping.band_coordinate(t)) < self.half_width
-        amplitude = 1.0 / gamma_g if self.amplitude is None else self.amplitude
-        self._shape = amplitude * (inside & (grid.cell_material != CORTEX))
+        self._shape = self.amplitude_for(gamma_g) * (inside & (grid.cell_material != CORTEX))
 
 
 @dataclass
@@ -108,9 +127,11 @@ class HarmonicPerturbation(RampedSource):
     """Eq 15: S = amplitude tau cos(mode theta) in the core while tau < duration."""
 
     type: ClassVar[str] = "harmonic_perturbation"
-    amplitude: float = 10.0
-    mode: int = 8
-    duration: float = 0.1
+    equation: ClassVar[str] = "eq 15"
+    summary: ClassVar[str] = "harmonic radial core growth F0·τ·cos(kθ) (initial shape)"
+    amplitude: float = parameter(10.0, "F0")
+    mode: int = parameter(8, "k; on the rectangle θ = 2πx/L, so k waves across the domain", ge=1)
+    duration: float = parameter(0.1, "F acts for τ < duration", gt=0)
 
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates
@@ -130,9 +151,11 @@ class RandomPerturbation(RampedSource):
     """
 
     type: ClassVar[str] = "random_perturbation"
-    amplitude: float = 50.0
-    seed: int = 0
-    duration: float = 0.1
+    equation: ClassVar[str] = "eq 15"
+    summary: ClassVar[str] = "random radial core growth F0·τ·random(r, θ) (initial shape)"
+    amplitude: float = parameter(50.0, "F0")
+    seed: int = parameter(0, "seed of the random field (numpy default_rng)", ge=0)
+    duration: float = parameter(0.1, "F acts for τ < duration", gt=0)
 
     def bind(self, grid, gamma_g, beta):
         xi = np.random.default_rng(self.seed).uniform(-1.0, 1.0, grid.n_cells)
@@ -151,7 +174,9 @@ class TargetStressTracking(Effect):
     """
 
     type: ClassVar[str] = "target_stress_tracking"
-    decay: float = 20.0
+    equation: ClassVar[str] = "eq 14"
+    summary: ClassVar[str] = "compressive target stress in the outer core, decaying with depth"
+    decay: float = parameter(20.0, "decay rate with distance below the cortex (paper: 20)", gt=0)
 
     def bind(self, grid, gamma_g, beta):
         _, r = grid.cell_coordinates
@@ -169,9 +194,13 @@ class CortexGrowthPattern(Effect):
     """Eq 16: cortex G_t = 1 + tau (1 + amplitude cos(mode theta))."""
 
     type: ClassVar[str] = "cortex_growth_pattern"
+    equation: ClassVar[str] = "eq 16"
+    summary: ClassVar[str] = "spatial variation of the cortical growth rate 1 + ε cos(mθ)"
     needs_core_growth: ClassVar[bool] = False
-    amplitude: float = 0.1
-    mode: int = 8
+    amplitude: float = parameter(
+        0.1, "ε (|ε| < 1 keeps the cortex growing everywhere)", gt=-1, lt=1
+    )
+    mode: int = parameter(8, "m; on the rectangle θ = 2πx/L, so m waves across the domain", ge=1)
 
     def bind(self, grid, gamma_g, beta):
         t, _ = grid.cell_coordinates

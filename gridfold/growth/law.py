@@ -43,21 +43,3 @@ class GrowthLaw:
     @property
     def grows_core(self) -> bool:
         return self.core == "stress"
-
-
-def log_growth_rate(sigma_bar, target, gamma_g, source=None, growth=None):
-    """d(log G)/dtau of eq 10 (with the additive source of eqs 13, 15 for G_r).
-
-    Parameters
-    ----------
-    sigma_bar, target : array_like
-        Dimensionless stress sigma / (4 mu_f) and its target.
-    gamma_g : float
-        Gamma_G.
-    source, growth : array_like, optional
-        Additive source F of dG/dtau and the current G it is divided by.
-    """
-    rate = (np.asarray(sigma_bar) - target) / gamma_g
-    if source is not None:
-        rate = rate + source / growth
-    return rate

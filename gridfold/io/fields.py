@@ -157,10 +157,7 @@ class RunFields:
         """Snapshot ``k`` as a py-pde FieldCollection on ``grid.logical`` (labels FIELD_LABELS)."""
         self.check_grid(grid)
         return pde.FieldCollection(
-            [
-                pde.ScalarField(grid.logical, self.data[k, c].reshape(grid.shape), label=label)
-                for c, label in enumerate(FIELD_LABELS)
-            ]
+            [grid.cell_field(self.data[k, c], label) for c, label in enumerate(FIELD_LABELS)]
         )
 
     def stress(self, k: int) -> dict[str, np.ndarray]:

@@ -4,7 +4,8 @@
 :mod:`~gridfold.runs.batch` runs scenes as separate processes for the reproduction scripts.
 """
 
-from .batch import finished_summary, run_preset, wanted_scene, write_generated
+from .batch import run_preset, wanted_scene, write_generated
+from .folder import finished_summary
 from .scene_run import run_scene, summarize, write_outputs
 
 __all__ = [

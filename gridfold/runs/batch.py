@@ -3,7 +3,6 @@ reproduce many figures: each run is timed on its own and a stopped script can be
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -11,23 +10,13 @@ from pathlib import Path
 
 from ..io.atomic import write_text_atomic
 from ..scene import load_scene
+from .folder import finished_summary, stored_form
 
 
 def wanted_scene(name: str, overrides: Sequence[str]) -> dict:
     """The resolved scene of ``name`` with ``--set`` ``overrides``, as ``summary.json`` stores it
     (JSON turns tuples into lists)."""
-    return json.loads(json.dumps(load_scene(name, list(overrides)).to_dict()))
-
-
-def finished_summary(out, scene: dict) -> dict | None:
-    """The summary of a run in ``out`` of exactly ``scene`` that was not interrupted, or None."""
-    path = Path(out) / "summary.json"
-    if not path.exists():
-        return None
-    summary = json.loads(path.read_text())
-    if summary["scene"] != scene or summary.get("interrupted"):
-        return None
-    return summary
+    return stored_form(load_scene(name, list(overrides)).to_dict())
 
 
 def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = True) -> dict:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from .. import growth
 from ..grids import rectangle_grid
 from ..grids.curved import ellipse_grid, ellipsoid_grid
@@ -22,11 +20,7 @@ _CURVED = {
 
 def build_effects(scene: Scene) -> list[growth.Effect]:
     """The growth effects the scene lists, and only those (eqs 13-16)."""
-    effects = []
-    for effect in scene.effects:
-        params = {f.name: getattr(effect, f.name) for f in dataclasses.fields(effect)}
-        effects.append(growth.Effect.registry[effect.name](**params))
-    return effects
+    return [effect.growth_effect() for effect in scene.effects]
 
 
 def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
@@ -75,21 +69,4 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         target_tangential=scene.growth.target_tangential,
     )
     setup = GrowthSetup(grid, material, law, build_effects(scene), conditions, geo.cortex_thickness)
-    solver, run = scene.solver, scene.run
-    settings = RunSettings(
-        tau_end=run.tau_end,
-        snapshots=run.snapshots,
-        stop_fold_amplitude=run.stop_fold_amplitude,
-        stepper=solver.stepper,
-        tolerance=solver.tolerance,
-        dt_initial=solver.dt_initial,
-        dt_max=solver.dt_max,
-        dt_min=solver.dt_min,
-        checkpoint_every=run.checkpoint_every,
-        stability_every=run.stability_every,
-        newton_tol=solver.newton_tol,
-        reuse_factorization=solver.reuse_factorization,
-        viscosity=solver.viscosity,
-        linear_solver=solver.linear_solver,
-    )
-    return setup, settings
+    return setup, RunSettings.from_sections(scene.solver, scene.run)

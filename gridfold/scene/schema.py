@@ -1,10 +1,15 @@
 """The scene structure: one frozen dataclass per TOML section, one per effect type.
 
-Every key is a dataclass field whose ``metadata["spec"]`` (a :class:`KeySpec`) holds its
-one-line description, its allowed range or choices and, for geometry keys, the kinds it
-applies to. The field's annotation gives its type and the field's default its default, so the
-dataclasses are the single source of truth for validation (:mod:`gridfold.scene.load`), for
-the resolved scene written with each run, and for the key reference (:func:`key_table`).
+Every key is a dataclass field whose metadata (read into a :class:`KeySpec`) holds its
+one-line description, its allowed range and, for geometry keys, the kinds it applies to. The
+field's annotation gives its type and the field's default its default, so the dataclasses are
+the single source of truth for validation (:mod:`gridfold.scene.validate`), for the resolved
+scene written with each run (:mod:`gridfold.scene.resolved`), and for the key reference
+(:func:`key_table`). The effects' keys are the fields of :mod:`gridfold.growth.effects`; the
+choices of the stepper, the linear solver and the effect type come from their registries.
+
+Adding a section: its dataclass here, its entry in :data:`SECTIONS` and :data:`SECTION_ORDER`,
+and its field on :class:`gridfold.scene.Scene`.
 
 Types: ``float`` accepts TOML floats and integers (stored as float), never booleans; ``int``
 accepts integers only; ``bool`` accepts booleans only; ``X | None`` may be omitted or null;
@@ -21,14 +26,20 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
+from .. import growth
+from ..mechanics import LinearSolver
+from ..simulation import STEPPERS as SUPPORTED_STEPPERS
+
 __all__ = [
     "CURVED_KINDS",
     "EFFECTS",
     "GEOMETRY_KINDS",
     "GRID_PRESETS",
+    "LINEAR_SOLVERS",
     "SECTIONS",
     "SECTION_ORDER",
     "SOLVER_PRESETS",
+    "STEPPERS",
     "BandImperfection",
     "CortexGrowthPattern",
     "Effect",
@@ -135,12 +146,14 @@ class KeySpec:
 
 
 def _key(description: str, default: Any = dataclasses.MISSING, **limits: Any) -> Any:
-    spec = KeySpec(description, **limits)
+    """A section key: the field's metadata holds what :class:`KeySpec` reads (the same
+    metadata as :func:`gridfold.growth.effects.parameter` gives an effect parameter)."""
+    metadata = {"description": description, **limits}
     if default is dataclasses.MISSING:
-        return field(metadata={"spec": spec})
+        return field(metadata=metadata)
     if isinstance(default, (list, dict)):
         raise TypeError("mutable default")
-    return field(default=default, metadata={"spec": spec})
+    return field(default=default, metadata=metadata)
 
 
 _RECT = ("rectangle",)
@@ -253,94 +266,64 @@ class Growth:
 
 @dataclass(frozen=True)
 class Effect:
-    """Base of the ``[[effects]]`` entries; ``name`` is the TOML ``type``."""
+    """Base of the ``[[effects]]`` entries; ``name`` is the TOML ``type``.
+
+    The entries are derived from the growth effects (:mod:`gridfold.growth.effects`), where
+    each parameter, its default, description and range are declared once: the schema's
+    class has the same fields, frozen.
+    """
 
     name: ClassVar[str] = ""
     equation: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     core_growth: ClassVar[bool] = False  # acts on the stress-dependent core growth (eq 10)
+    growth_type: ClassVar[type[growth.Effect]] = growth.Effect
+
+    def growth_effect(self) -> growth.Effect:
+        """A new (unbound) growth effect with these parameters."""
+        return self.growth_type(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
 
 
-@dataclass(frozen=True)
-class BandImperfection(Effect):
-    """Radial core growth F = amplitude·τ in a central band |θ| < half_width for τ < duration."""
+#: Methods of a growth effect that its scene entry has too (they read parameters only).
+_SHARED_METHODS = ("amplitude_for",)
 
-    name: ClassVar[str] = "band_imperfection"
-    equation: ClassVar[str] = "eq 13"
-    summary: ClassVar[str] = "small radial core growth in a narrow central band (imperfection)"
-    core_growth: ClassVar[bool] = True
-    half_width: float = _key(
-        "band half-width δ: length on the rectangle (|x| < δ), radians on curved kinds (|θ| < δ)",
-        0.05,
-        gt=0,
+
+def _scene_effect(cls: type[growth.Effect]) -> type[Effect]:
+    """The frozen scene entry of growth effect ``cls``: its fields, defaults and metadata."""
+    # evaluated in the module only: the class attribute ``type`` would shadow the builtin
+    hints = typing.get_type_hints(cls, localns={})
+    fields = [
+        (f.name, hints[f.name], field(default=f.default, metadata=f.metadata))
+        for f in dataclasses.fields(cls)
+    ]
+    namespace = {
+        "__module__": __name__,
+        "__doc__": cls.__doc__,
+        "name": cls.type,
+        "equation": cls.equation,
+        "summary": cls.summary,
+        "core_growth": cls.needs_core_growth,
+        "growth_type": cls,
+        **{m: vars(cls)[m] for m in _SHARED_METHODS if m in vars(cls)},
+    }
+    return dataclasses.make_dataclass(
+        cls.__name__, fields, bases=(Effect,), frozen=True, namespace=namespace
     )
-    duration: float = _key("F acts for τ < duration", 0.01, gt=0)
-    amplitude: float | None = _key("F = amplitude·τ in the band; null means 1/Γ_G as eq 13", None)
-
-    def amplitude_for(self, gamma_g: float) -> float:
-        """The band's F0: ``amplitude``, or 1/Γ_G (eq 13) when it is null."""
-        return 1.0 / gamma_g if self.amplitude is None else self.amplitude
-
-
-@dataclass(frozen=True)
-class HarmonicPerturbation(Effect):
-    """Radial core growth F = F0·τ·cos(kθ) for τ < duration."""
-
-    name: ClassVar[str] = "harmonic_perturbation"
-    equation: ClassVar[str] = "eq 15"
-    summary: ClassVar[str] = "harmonic radial core growth F0·τ·cos(kθ) (initial shape)"
-    core_growth: ClassVar[bool] = True
-    amplitude: float = _key("F0", 10.0)
-    mode: int = _key("k; on the rectangle θ = 2πx/L, so k waves across the domain", 8, ge=1)
-    duration: float = _key("F acts for τ < duration", 0.1, gt=0)
-
-
-@dataclass(frozen=True)
-class RandomPerturbation(Effect):
-    """Radial core growth F = F0·τ·random(r, θ) for τ < duration."""
-
-    name: ClassVar[str] = "random_perturbation"
-    equation: ClassVar[str] = "eq 15"
-    summary: ClassVar[str] = "random radial core growth F0·τ·random(r, θ) (initial shape)"
-    core_growth: ClassVar[bool] = True
-    amplitude: float = _key("F0", 50.0)
-    seed: int = _key("seed of the random field (numpy default_rng)", 0, ge=0)
-    duration: float = _key("F acts for τ < duration", 0.1, gt=0)
-
-
-@dataclass(frozen=True)
-class TargetStressTracking(Effect):
-    """Target tangential stress of the outer core tracks the cortex: -4μτ·exp(decay·(r - H))."""
-
-    name: ClassVar[str] = "target_stress_tracking"
-    equation: ClassVar[str] = "eq 14"
-    summary: ClassVar[str] = "compressive target stress in the outer core, decaying with depth"
-    core_growth: ClassVar[bool] = True
-    decay: float = _key("decay rate with distance below the cortex (paper: 20)", 20.0, gt=0)
-
-
-@dataclass(frozen=True)
-class CortexGrowthPattern(Effect):
-    """Spatially varying cortex growth G_t = 1 + τ(1 + ε cos(mθ))."""
-
-    name: ClassVar[str] = "cortex_growth_pattern"
-    equation: ClassVar[str] = "eq 16"
-    summary: ClassVar[str] = "spatial variation of the cortical growth rate 1 + ε cos(mθ)"
-    core_growth: ClassVar[bool] = False
-    amplitude: float = _key("ε (|ε| < 1 keeps the cortex growing everywhere)", 0.1, gt=-1, lt=1)
-    mode: int = _key("m; on the rectangle θ = 2πx/L, so m waves across the domain", 8, ge=1)
 
 
 EFFECTS: dict[str, type[Effect]] = {
-    cls.name: cls
-    for cls in (
-        BandImperfection,
-        HarmonicPerturbation,
-        RandomPerturbation,
-        TargetStressTracking,
-        CortexGrowthPattern,
-    )
+    name: _scene_effect(cls) for name, cls in growth.Effect.registry.items()
 }
+BandImperfection = EFFECTS["band_imperfection"]
+HarmonicPerturbation = EFFECTS["harmonic_perturbation"]
+RandomPerturbation = EFFECTS["random_perturbation"]
+TargetStressTracking = EFFECTS["target_stress_tracking"]
+CortexGrowthPattern = EFFECTS["cortex_growth_pattern"]
+
+#: The time steppers (names in py-pde's solver registry, see gridfold.simulation.runner) and
+#: the sparse direct solvers (gridfold.mechanics.LinearSolver's registry).
+STEPPERS = SUPPORTED_STEPPERS
+LINEAR_SOLVERS = tuple(LinearSolver.registered())
 
 
 @dataclass(frozen=True)
@@ -348,9 +331,7 @@ class Solver:
     """[solver]: time stepping of eq 10 and the equilibrium solves."""
 
     section: ClassVar[str] = "solver"
-    stepper: Literal["implicit-growth", "runge-kutta"] = _key(
-        "time stepper for the growth ODEs", "implicit-growth"
-    )
+    stepper: Literal[STEPPERS] = _key("time stepper for the growth ODEs", "implicit-growth")
     preset: Literal["quick", "default", "publication"] = _key(
         "accuracy preset (SOLVER_PRESETS): supplies the keys of this section that the scene "
         "does not set (docs/accuracy-cost.md)",
@@ -380,7 +361,7 @@ class Solver:
         0.0,
         ge=0,
     )
-    linear_solver: Literal["superlu", "pardiso"] = _key("sparse direct solver", "superlu")
+    linear_solver: Literal[LINEAR_SOLVERS] = _key("sparse direct solver", "superlu")
 
 
 @dataclass(frozen=True)
@@ -458,8 +439,8 @@ def key_specs(cls: type) -> dict[str, KeySpec]:
         for f in dataclasses.fields(cls):
             kind, nullable, choices = _type_of(hints[f.name])
             required = f.default is dataclasses.MISSING
-            specs[f.name] = dataclasses.replace(
-                f.metadata["spec"],
+            specs[f.name] = KeySpec(
+                **f.metadata,
                 name=f.name,
                 type=kind,
                 nullable=nullable,

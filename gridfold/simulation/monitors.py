@@ -23,6 +23,7 @@ class History:
     cortex_thickness: float
     stop_fold_amplitude: float | None = None
     rows: dict = field(default_factory=lambda: {k: [] for k in HISTORY_KEYS})
+    stop_message: str | None = None  # why it stopped the run, once it has
 
     def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
         amplitude = fold_amplitude(pde.grid, pde.op.positions(pde.u)) / self.cortex_thickness
@@ -33,10 +34,11 @@ class History:
         ):
             self.rows[key].append(float(value))
         if self.stop_fold_amplitude is not None and amplitude >= self.stop_fold_amplitude:
-            return (
+            self.stop_message = (
                 f"fold amplitude {amplitude:.3g} h reached stop_fold_amplitude "
                 f"{self.stop_fold_amplitude:g} h at tau = {record.tau:.6g}"
             )
+            return self.stop_message
         return None
 
     def onset(self, threshold: float) -> float | None:

@@ -5,34 +5,65 @@ from __future__ import annotations
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 import pde
 from pde import Controller
+from pde.solvers.base import SolverBase
 
 from .._version import __version__
 from ..grids import MaterialGrid
-from ..growth import Effect, GrowthLaw, GrowthModel, ImplicitGrowthSolver, StressDrivenGrowth
+from ..growth import (
+    Effect,
+    GrowthLaw,
+    GrowthModel,
+    ImplicitGrowthSolver,
+    StepRecord,
+    StressDrivenGrowth,
+)
 from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
 from .monitors import Checkpointer, History, Progress, Stability
 
-STEPPERS = ("implicit-growth", "runge-kutta")
+
+def _implicit_options(settings: RunSettings, setup: GrowthSetup) -> dict:
+    return {
+        "tolerance": settings.tolerance,
+        "dt_max": settings.dt_max,
+        "dt_min": settings.dt_min,
+        "viscosity": settings.viscosity,
+        "viscous_length": setup.cortex_thickness,
+    }
 
 
-class _SpuriousTrackerTimeWarning(logging.Filter):
-    """A monitor that stops the run from inside the stepper bypasses the Controller's solver
-    timer, so py-pde then warns that trackers took longer than the solver: drop that line."""
-
-    def filter(self, record):
-        return "Spent more time on handling trackers" not in record.getMessage()
+def _runge_kutta_options(settings: RunSettings, setup: GrowthSetup) -> dict:
+    return {"backend": "numpy", "adaptive": True, "tolerance": settings.tolerance}
 
 
-logging.getLogger("pde.solvers.controller").addFilter(_SpuriousTrackerTimeWarning())
+#: The steppers a run can use, by their name in py-pde's solver registry
+#: (:meth:`pde.solvers.base.SolverBase.from_name`), with the constructor options each takes
+#: from the settings.
+STEPPER_OPTIONS = {"implicit-growth": _implicit_options, "runge-kutta": _runge_kutta_options}
+STEPPERS = tuple(STEPPER_OPTIONS)
+
+
+@contextmanager
+def _quiet_controller():
+    """Silence py-pde's controller warnings for the run: a monitor that stops the run from
+    inside the stepper bypasses the controller's solver timer, so it would warn that trackers
+    took longer than the solver (the only warning its ``run`` logs)."""
+    logger = logging.getLogger("pde.solvers.controller")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 @dataclass
@@ -89,11 +120,32 @@ class RunSettings:
     checkpoint_every: int = 10
     stability_every: int = 0
     viscosity: float = 0.0
-    parallel: bool = True
+    parallel: bool = field(default=True, metadata={"runtime": True})
     newton_tol: float = 1e-9
     reuse_factorization: bool = True
     linear_solver: str = "superlu"
-    progress: bool = True
+    progress: bool = field(default=True, metadata={"runtime": True})
+
+    @classmethod
+    def from_sections(cls, *sections, **runtime) -> RunSettings:
+        """The settings held by ``sections`` (a scene's ``[solver]`` and ``[run]``): each
+        field from the first section with an attribute of its name; ``runtime`` sets the
+        options no scene holds (``parallel``, ``progress``).
+
+        Raises
+        ------
+        TypeError
+            If no section holds a field that is not a runtime option.
+        """
+        values = dict(runtime)
+        for f in fields(cls):
+            holder = next((s for s in sections if hasattr(s, f.name)), None)
+            if holder is not None and f.name not in values:
+                values[f.name] = getattr(holder, f.name)
+            elif holder is None and not f.metadata.get("runtime"):
+                msg = f"no section holds the run setting {f.name!r}"
+                raise TypeError(msg)
+        return cls(**values)
 
     def __post_init__(self):
         if self.stepper not in STEPPERS:
@@ -218,15 +270,9 @@ def run_growth(
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
     converged, error = True, ""
-    if settings.stepper == "implicit-growth":
-        solver = ImplicitGrowthSolver(
-            eq,
-            tolerance=settings.tolerance,
-            dt_max=settings.dt_max,
-            dt_min=settings.dt_min,
-            viscosity=settings.viscosity,
-            viscous_length=setup.cortex_thickness,
-        )
+    options = STEPPER_OPTIONS[settings.stepper](settings, setup)
+    solver = SolverBase.from_name(settings.stepper, eq, **options)
+    if isinstance(solver, ImplicitGrowthSolver):  # steps with monitors, checkpoints, resume
         if checkpoint is not None:
             solver.restore(checkpoint.tau, checkpoint.rate)
         keeper = Checkpointer(
@@ -242,16 +288,11 @@ def run_growth(
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
-        solver = pde.solvers.RungeKuttaSolver(
-            eq, backend="numpy", adaptive=True, tolerance=settings.tolerance
-        )
         solver.dt_max = settings.dt_max
         keeper = None
 
         def watch(field_state, t):
-            record = type(
-                "Record", (), {"tau": t, "dtau": np.nan, "newton_iterations": 0, "error": np.nan}
-            )
+            record = StepRecord(t, np.nan, 0, np.nan)
             reason = history(eq, record)
             progress(eq, record)
             if reason:
@@ -260,7 +301,8 @@ def run_growth(
         trackers.append(pde.CallbackTracker(watch, interrupts=settings.dt_max / 10))
     controller = Controller(solver, t_range=(tau_start, settings.tau_end), tracker=trackers)
     try:
-        final = controller.run(state, dt=dt)
+        with _quiet_controller():
+            final = controller.run(state, dt=dt)
     except Exception as err:  # a failed solve is reported, the last good state is kept
         converged, error = False, f"{type(err).__name__}: {err}"
         final = None
@@ -270,16 +312,16 @@ def run_growth(
             keeper.write()
     interrupted = False
     if final is not None:
-        stop_reason = str(controller.info.get("stop_reason", "tau_end"))
         last_step = history.rows["tau"][-1] if history.rows["tau"] else tau_start
-        if stop_reason == "Reached final time":
-            stop_reason, tau_final = "tau_end", settings.tau_end
-            store(final, tau_final)
-        elif stop_reason == "User interrupted simulation":
+        if not controller.info["successful"]:  # Ctrl-C (py-pde catches KeyboardInterrupt)
             # the state in the stepper may be mid-step: the checkpoint has the last good one
+            stop_reason = str(controller.info["stop_reason"])
             interrupted, tau_final = True, last_step
-        else:  # stopped by a monitor right after an accepted step
-            tau_final = last_step
+        elif history.stop_message is not None:  # stopped by it right after an accepted step
+            stop_reason, tau_final = history.stop_message, last_step
+            store(final, tau_final)
+        else:
+            stop_reason, tau_final = "tau_end", settings.tau_end
             store(final, tau_final)
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import time
-import tomllib
 import traceback
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from typing import Any
 import numba
 
 from ..io import write_json_atomic
+from ..runs.folder import finished_summary
 from ..runs.scene_run import run_scene as run
 from ..scene import loads_scene
 from .plan import SweepTask
@@ -86,14 +86,15 @@ def run_task(scene_toml: str, out_dir: str) -> dict:
 
 
 def finished(task: SweepTask) -> dict | None:
-    """The summary of a run folder that already holds this task's successful run, else None."""
-    out = task.out_dir
+    """The summary of a run folder that already holds this task's successful run, else None:
+    a finished run of the task's scene (:func:`gridfold.runs.folder.finished_summary`) whose
+    task record says ``ok`` (a failed run of the sweep runs again)."""
+    if task.scene is None:
+        return None
     try:
-        record = json.loads((out / TASK_FILE).read_text(encoding="utf-8"))
-        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-        stored = tomllib.loads((out / "scene.toml").read_text(encoding="utf-8"))
+        record = json.loads((task.out_dir / TASK_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if record.get("status") != "ok" or task.scene_toml is None:
+    if record.get("status") != "ok":
         return None
-    return summary if stored == tomllib.loads(task.scene_toml) else None
+    return finished_summary(task.out_dir, task.scene)

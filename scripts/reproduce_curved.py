@@ -13,7 +13,7 @@ into ``--docs``:
   Gamma_G; the independence of the fold pattern from the inner radius; and how much the
   viscous regularisation changes the folds before the point where the plain solver stopped.
 
-Run: python examples/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
+Run: python scripts/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
 (``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for the example test).
 """
 

@@ -12,7 +12,7 @@ For each preset of figures 2, 3 and 5 it runs gridfold (or reuses a finished run
   predicted lambda/h, their ratio), the grid convergence of one case, and the imperfection
   study that explains why our onset differs from the paper's tau.
 
-Run: python examples/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
+Run: python scripts/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
 (``--quick``: 2 cells across the cortex and no studies, for the test that runs every example).
 """
 

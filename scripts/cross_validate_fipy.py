@@ -10,7 +10,7 @@ imperfection of eq 13 in two independent ways:
 For each Γ_G we report the onset τ and the fold wavelength from both, next to eqs 11-12,
 and overlay the early fold shapes. Usage::
 
-    python examples/cross_validate_fipy.py [--quick] [--out DIR] [--gridfold-cache DIR]
+    python scripts/cross_validate_fipy.py [--quick] [--out DIR] [--gridfold-cache DIR]
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ import json
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 
+from gridfold.io.fields import RunFields
 from gridfold.linearized.model import (
     LinearizedProblem,
     ModalSolver,
@@ -132,9 +132,8 @@ def run_gridfold(gamma_g, tau_end, cells_per_thickness, out: Path):
             tau_end, snapshots=snaps, stop_fold_amplitude=1.0, progress=False, viscosity=0.0
         )
         run_growth(setup, settings, out)
-    with h5py.File(out / "fields.h5", "r") as f:
-        times = np.asarray(f["times"])
-        disp = np.asarray(f["displacement"])
+    stored = RunFields.read(out)
+    times, disp = stored.times, stored.displacement
     nodes = grid.node_positions
     x = nodes[grid.surface_nodes, 0]
     profiles = np.array([surface_deflection(grid, nodes + d) for d in disp])
