@@ -20,8 +20,8 @@ def test_every_preset_builds(name):
 
 
 def test_scene_and_growth_effect_defaults_agree():
-    """The scene schema and the growth effects carry the paper's defaults in two places;
-    they must not drift apart."""
+    """The scene's effect entries are derived from the growth effects: same keys, same
+    defaults, and building one gives the growth effect with its parameters."""
     import dataclasses
 
     from gridfold.scene import EFFECTS
@@ -30,6 +30,28 @@ def test_scene_and_growth_effect_defaults_agree():
         growth_cls = growth.Effect.registry[name]
         for f in dataclasses.fields(scene_cls):
             assert getattr(growth_cls, f.name) == f.default, (name, f.name)
+        assert [f.name for f in dataclasses.fields(scene_cls)] == [
+            f.name for f in dataclasses.fields(growth_cls)
+        ]
+        built = scene_cls().growth_effect()
+        assert type(built) is growth_cls and built == growth_cls()
+
+
+def test_run_settings_come_from_the_scene_sections():
+    """Every run setting is read from [solver] or [run] by name; a missing one is an error."""
+    import dataclasses
+
+    from gridfold.simulation import RunSettings
+
+    scene = load_scene("default", ["solver.dt_max=0.02", "run.stability_every=3"])
+    _, settings = build_setup(scene)
+    for f in dataclasses.fields(RunSettings):
+        if not f.metadata.get("runtime"):
+            section = scene.solver if hasattr(scene.solver, f.name) else scene.run
+            assert getattr(settings, f.name) == getattr(section, f.name), f.name
+    assert settings.dt_max == 0.02 and settings.stability_every == 3
+    with pytest.raises(TypeError, match="tau_end"):
+        RunSettings.from_sections(scene.solver)
 
 
 @pytest.mark.parametrize(

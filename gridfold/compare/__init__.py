@@ -29,15 +29,17 @@ relative difference is at most ``--rtol`` (default 0.05). Exit code 0 when every
 1 when one differs, 2 for a usage error.
 
 The package: :mod:`~gridfold.compare.reference` (reading), :mod:`~gridfold.compare.interpolate`
-and :mod:`~gridfold.compare.comparison` (computing), :mod:`~gridfold.compare.plots` and
-:mod:`~gridfold.compare.report` (outputs); the command line is :mod:`gridfold.cli.compare`.
+and :mod:`~gridfold.compare.comparison` (computing), :mod:`~gridfold.compare.rows` (the
+report's rows), :mod:`~gridfold.compare.plots` and :mod:`~gridfold.compare.report` (outputs);
+the command line is :mod:`gridfold.cli.compare`.
 """
 
-from .comparison import CELL_FIELDS, Comparison, Row, compare_run
+from .comparison import CELL_FIELDS, compare_run
 from .interpolate import locate
 from .plots import plot_overlay
 from .reference import DISPLACEMENT_NAMES, CompareError, Reference, load_reference
 from .report import write_report
+from .rows import Comparison, Row
 
 __all__ = [
     "CELL_FIELDS",

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -15,152 +13,11 @@ from ..scene import load_scene
 from ..scene.build import build_setup
 from .interpolate import Interpolator, ray_hits
 from .reference import DISPLACEMENT_NAMES, CompareError, Reference, load_reference
+from .rows import Comparison, Row, field_row, measure_row
 
 CELL_FIELDS = FIELD_LABELS
 """gridfold's cell fields (``fields.h5``), compared when the reference has them."""
 _UNGROWN = {"G_r": 1.0, "G_t": 1.0}
-
-
-@dataclass
-class Row:
-    """One line of the report.
-
-    For a measure (wavelength, amplitude, ...): ``gridfold`` and ``reference`` are the two
-    values, ``max_difference`` their absolute difference, ``relative`` that over the gridfold
-    value. For a field: the two are the L2 norms, ``l2_difference`` and ``max_difference``
-    those of the difference, ``relative`` the L2 difference over ``scale``.
-    """
-
-    quantity: str
-    kind: str
-    gridfold: float | None
-    reference: float | None
-    l2_difference: float | None
-    max_difference: float | None
-    relative: float | None
-    scale: float | None
-    agree: bool
-
-
-@dataclass
-class Comparison:
-    """The result of :func:`compare_run`.
-
-    Attributes
-    ----------
-    rows : list of Row
-    tau : float
-        The gridfold snapshot compared.
-    reference_tau : float or None
-        The reference step's time (series only).
-    points : str
-        ``"reference"``, ``"deformed"`` (mesh) or ``"profile"``.
-    missing : list of str
-        gridfold fields the reference does not have.
-    coverage : float
-        Fraction of the gridfold points that lie inside the reference (or whose normal
-        crosses the reference profile).
-    rtol : float
-    """
-
-    rows: list[Row]
-    tau: float
-    reference_tau: float | None
-    points: str
-    missing: list[str]
-    coverage: float
-    rtol: float
-    reference_path: str = ""
-    run_dir: str = ""
-    surface: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def agree(self) -> bool:
-        return all(row.agree for row in self.rows)
-
-    def row(self, quantity: str) -> Row:
-        return next(r for r in self.rows if r.quantity == quantity)
-
-    def to_dict(self) -> dict:
-        out = asdict(self)
-        out.pop("surface")
-        out["agree"] = self.agree
-        return out
-
-    def table(self) -> str:
-        """The report as an aligned text table."""
-
-        def fmt(v):
-            if v is None:
-                return "-"
-            if isinstance(v, bool):
-                return "yes" if v else "NO"
-            return f"{v:.4g}"
-
-        head = ("quantity", "gridfold", "reference", "L2 diff", "max diff", "relative", "agree")
-        lines = [head] + [
-            (
-                r.quantity,
-                fmt(r.gridfold),
-                fmt(r.reference),
-                fmt(r.l2_difference),
-                fmt(r.max_difference),
-                fmt(r.relative),
-                fmt(r.agree),
-            )
-            for r in self.rows
-        ]
-        widths = [max(len(line[c]) for line in lines) for c in range(len(head))]
-        text = [
-            "  ".join(
-                s.rjust(w) if c else s.ljust(w)
-                for c, (s, w) in enumerate(zip(line, widths, strict=True))
-            )
-            for line in lines
-        ]
-        text.insert(1, "  ".join("-" * w for w in widths))
-        return "\n".join(text)
-
-
-def _weighted(diff: np.ndarray, weights: np.ndarray) -> float:
-    return float(np.sqrt(np.sum(weights * diff**2) / np.sum(weights)))
-
-
-def _field_row(name, kind, ours, theirs, weights, rtol, ungrown=0.0) -> Row:
-    ours, theirs = np.asarray(ours, float), np.asarray(theirs, float)
-    diff = ours - theirs
-    if diff.ndim == 2:  # vectors: pointwise norms
-        size = np.linalg.norm(diff, axis=1)
-        norm_ours, norm_theirs = np.linalg.norm(ours, axis=1), np.linalg.norm(theirs, axis=1)
-        scale = float(np.max(np.linalg.norm(ours - ungrown, axis=1)))
-    else:
-        size, norm_ours, norm_theirs = np.abs(diff), np.abs(ours), np.abs(theirs)
-        scale = float(np.max(np.abs(ours - ungrown)))
-    l2 = _weighted(size, weights)
-    scale = scale if scale > 0 else 1.0
-    relative = l2 / scale
-    return Row(
-        name,
-        kind,
-        _weighted(norm_ours, weights),
-        _weighted(norm_theirs, weights),
-        l2,
-        float(np.max(size)),
-        relative,
-        scale,
-        bool(relative <= rtol),
-    )
-
-
-def _measure_row(name, ours, theirs, rtol, exact=False) -> Row:
-    if ours is None or theirs is None:
-        same = ours is None and theirs is None
-        return Row(name, "measure", ours, theirs, None, None, None, None, same)
-    ours, theirs = float(ours), float(theirs)
-    diff = abs(theirs - ours)
-    relative = diff / abs(ours) if ours else (0.0 if diff == 0 else math.inf)
-    agree = diff == 0 if exact else relative <= rtol
-    return Row(name, "measure", ours, theirs, None, diff, relative, abs(ours), bool(agree))
 
 
 def _outward(grid) -> np.ndarray:
@@ -309,7 +166,7 @@ def compare_run(
         ("gyrification_index", False),
     ):
         ours_value, theirs_value = getattr(folds_ours, key), getattr(folds_theirs, key)
-        row = _measure_row(key, ours_value, theirs_value, rtol, exact)
+        row = measure_row(key, ours_value, theirs_value, rtol, exact)
         if key == "gyrification_index" and row.gridfold is not None:  # compare GI - 1
             excess = abs(row.gridfold - 1.0) or 1.0
             row.relative = row.max_difference / excess
@@ -327,7 +184,7 @@ def compare_run(
     if not w_surface.any():
         w_surface = np.ones(len(surface))
     rows.append(
-        _field_row(
+        field_row(
             "surface_profile",
             "surface",
             out_ours[covered] if covered.any() else out_ours,
@@ -340,7 +197,7 @@ def compare_run(
     # the folds alone: the deflection without the uniform thickening (or global shape)
     sel = covered if covered.any() else np.ones(len(surface), dtype=bool)
     rows.append(
-        _field_row(
+        field_row(
             "surface_deflection",
             "surface",
             surface_deflection(grid, ours_positions)[sel],
@@ -353,7 +210,7 @@ def compare_run(
     # the fields
     if u_theirs is not None:
         rows.append(
-            _field_row("displacement", "node field", u_ours, u_theirs, _node_weights(grid), rtol)
+            field_row("displacement", "node field", u_ours, u_theirs, _node_weights(grid), rtol)
         )
         areas = _cell_areas(X, grid.connectivity)
         for label in CELL_FIELDS:
@@ -368,7 +225,7 @@ def compare_run(
                 continue
             theirs = interp_cells(where, values[:, 0])
             rows.append(
-                _field_row(
+                field_row(
                     label,
                     "cell field",
                     cells_ours[label],

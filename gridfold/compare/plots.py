@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
-from .comparison import Comparison
+from .rows import Comparison
 
 
 def plot_overlay(comparison: Comparison, path: str | Path) -> Path:

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from ..io import write_json_atomic
 from ..io.atomic import write_text_atomic
-from .comparison import Comparison, Row
 from .plots import plot_overlay
+from .rows import Comparison, Row
 
 
 def write_report(comparison: Comparison, out_dir: str | Path, plot: bool = True) -> list[Path]:
