@@ -25,6 +25,8 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
+from ._version import __version__
+
 
 def _flag(name: str, default: str) -> bool:
     return os.environ.get(name, default).strip().lower() not in {"0", "false", "no", ""}
@@ -68,16 +70,7 @@ def kernel_cache_dir() -> Path:
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gridfold"
         base = base / "numba"
-    return base / f"gridfold-{kernel_source_hash(kernel_sources(), _package_version())}"
-
-
-def _package_version() -> str:
-    # read from the package's __init__ without importing it (this module is imported by it)
-    text = (PACKAGE_DIR / "__init__.py").read_text(encoding="utf-8")
-    for line in text.splitlines():
-        if line.startswith("__version__"):
-            return line.split("=", 1)[1].strip().strip("\"'")
-    return "unknown"
+    return base / f"gridfold-{kernel_source_hash(kernel_sources(), __version__)}"
 
 
 class _SourceHashCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):

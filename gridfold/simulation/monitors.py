@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from ..analysis import fold_amplitude
 from ..analysis.onset import first_passage
@@ -22,6 +23,7 @@ class History:
     cortex_thickness: float
     stop_fold_amplitude: float | None = None
     rows: dict = field(default_factory=lambda: {k: [] for k in HISTORY_KEYS})
+    stop_message: str | None = None  # why it stopped the run, once it has
 
     def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
         amplitude = fold_amplitude(pde.grid, pde.op.positions(pde.u)) / self.cortex_thickness
@@ -32,10 +34,11 @@ class History:
         ):
             self.rows[key].append(float(value))
         if self.stop_fold_amplitude is not None and amplitude >= self.stop_fold_amplitude:
-            return (
+            self.stop_message = (
                 f"fold amplitude {amplitude:.3g} h reached stop_fold_amplitude "
                 f"{self.stop_fold_amplitude:g} h at tau = {record.tau:.6g}"
             )
+            return self.stop_message
         return None
 
     def onset(self, threshold: float) -> float | None:
@@ -144,8 +147,6 @@ class Progress:
     """A tqdm bar over tau with the step size, Newton iterations and fold amplitude."""
 
     def __init__(self, tau_start: float, tau_end: float, history: History, enabled=True):
-        from tqdm.auto import tqdm
-
         self.bar = tqdm(
             total=tau_end,
             initial=tau_start,

@@ -13,7 +13,7 @@ into ``--docs``:
   Gamma_G; the independence of the fold pattern from the inner radius; and how much the
   viscous regularisation changes the folds before the point where the plain solver stopped.
 
-Run: python examples/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
+Run: python scripts/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
 (``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for the example test).
 """
 
@@ -26,9 +26,9 @@ from gridfold.analysis.folds import measure_folds
 from gridfold.analysis.surface import surface_deflection
 from gridfold.plots import RunFields
 from gridfold.plots.figure_rows import Row, plot_figure_rows
+from gridfold.runs.batch import run_preset, write_generated
 from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
-from gridfold.simulation.batch import run_preset, write_generated
 
 FIGURES = {
     "fig6": (["fig6a", "fig6b"], ["G_t", "sigma_rr"]),
