@@ -53,7 +53,7 @@ def test_an_absent_effect_is_never_constructed(absent, monkeypatch):
     model = growth.GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
     step = ImplicitGrowthStep(op, model)
     step.prepare(np.zeros((setup.grid.n_cells, 2)), 0.005, 0.005)
-    assert step._target_t_cells.size == 0
+    assert step.target_tangential_cells.size == 0
     if absent == "band_imperfection":
         assert step.source_increment.size == 0
     # the patch is live: asking for the effect does construct it

@@ -316,6 +316,7 @@ def test_mean_dilatation_is_the_current_volume(rng):
     equation of the axis nodes, the source of the axis-cell stress errors before)."""
     grid = small("ellipsoid")
     geo = CellGeometry.from_grid(grid)
+    data = HyperelasticOperator(grid, Material(), []).kernel_data
     x = grid.node_positions * 1.05 + 2e-3 * rng.standard_normal(grid.node_positions.shape)
     x[grid.node_positions[:, 0] == 0.0, 0] = 0.0
     nodes, weights = np.polynomial.legendre.leggauss(6)
@@ -326,17 +327,7 @@ def test_mean_dilatation_is_the_current_volume(rng):
     bq, hjq, djbar = np.empty((4, 5, 8)), np.empty((4, 5, 5)), np.empty(8)
     for cell in range(grid.n_cells):
         xe = np.ascontiguousarray(x[grid.connectivity[cell]])
-        jbar = kernels.mean_dilatation(
-            xe,
-            geo.shape_gradients[cell],
-            geo.shape_values,
-            geo.weights[cell],
-            geo.inverse_radius[cell],
-            True,
-            bq,
-            hjq,
-            djbar,
-        )
+        jbar = kernels.mean_dilatation(xe, kernels.cell_view(data, cell), bq, hjq, djbar)
         det = np.abs(np.linalg.det(np.einsum("ai,qak->qik", xe, ref_grads)))
         current = np.sum(w * det * (values @ xe[:, 0]))
         assert geo.volume[cell] * jbar == pytest.approx(current, rel=1e-13)

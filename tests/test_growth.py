@@ -109,7 +109,7 @@ def test_absent_effects_build_nothing():
     op = HyperelasticOperator(model.grid, model.material, rectangle_conditions())
     step = ImplicitGrowthStep(op, model)
     step.prepare(np.zeros((model.grid.n_cells, 2)), 0.01, 0.01)
-    assert step.source_increment.size == 0 and step._target_t_cells.size == 0
+    assert step.source_increment.size == 0 and step.target_tangential_cells.size == 0
 
 
 def test_band_imperfection_acts_in_the_band_while_it_lasts():

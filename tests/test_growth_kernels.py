@@ -23,7 +23,6 @@ RTOL = 1e-6
 def _cells(op, u):
     """Per-cell arguments of the kernels, as the operator passes them."""
     x = op.positions(u)
-    geo = op.geometry
     grid = op.grid
     for cell in range(grid.n_cells):
         xe = np.ascontiguousarray(x[grid.connectivity[cell]])
@@ -31,14 +30,8 @@ def _cells(op, u):
             cell,
             xe,
             {
-                "dndx": geo.shape_gradients[cell],
-                "n_pts": geo.shape_values,
-                "weights": geo.weights[cell],
-                "inv_radius": geo.inverse_radius[cell],
+                "cell_data": kernels.cell_view(op.kernel_data, cell),
                 "growth": (op.growth_r[cell], op.growth_t[cell]),
-                "e": (grid.radial_direction[cell], grid.tangential_direction[cell]),
-                "moduli": (op.shear_modulus[cell], op.bulk_modulus[cell]),
-                "axisymmetric": grid.axisymmetric,
             },
         )
 
@@ -46,62 +39,22 @@ def _cells(op, u):
 def _gradient(xe, c, growth):
     grad = np.empty(8)
     hess = np.empty((8, 8))
-    energy = kernels.cell_energy(
-        xe,
-        c["dndx"],
-        c["n_pts"],
-        c["weights"],
-        c["inv_radius"],
-        *growth,
-        *c["e"],
-        *c["moduli"],
-        c["axisymmetric"],
-        True,
-        False,
-        grad,
-        hess,
-    )
+    energy = kernels.cell_energy(xe, c["cell_data"], *growth, True, False, grad, hess)
     return energy, grad
 
 
 def _stress(xe, c, growth):
-    """sigma_rr, sigma_tt of one cell from kernels.cell_stress."""
-    out = np.empty((1, 7))
-    kernels.cell_stress(
-        xe,
-        np.arange(4).reshape(1, 4),
-        c["dndx"][None],
-        c["n_pts"],
-        c["weights"][None],
-        c["inv_radius"][None],
-        np.array([growth[0]]),
-        np.array([growth[1]]),
-        c["e"][0][None],
-        c["e"][1][None],
-        np.array([c["moduli"][0]]),
-        np.array([c["moduli"][1]]),
-        c["axisymmetric"],
-        out,
-    )
-    return out[0, 4:6]
+    """sigma_rr, sigma_tt of one cell from kernels.centre_stress (as cell_stress gives them)."""
+    out = np.empty(7)
+    kernels.centre_stress(xe, c["cell_data"], *growth, out)
+    return out[4:6]
 
 
 def _stress_derivatives(xe, c, want_dx=True):
     d_dx = np.full((2, 8), -7.0)
     d_dg = np.empty((2, 2))
     sigma = growth_kernels.cell_centre_stress_derivatives(
-        xe,
-        c["dndx"],
-        c["n_pts"],
-        c["weights"],
-        c["inv_radius"],
-        *c["growth"],
-        *c["e"],
-        *c["moduli"],
-        c["axisymmetric"],
-        d_dx,
-        d_dg,
-        want_dx,
+        xe, c["cell_data"], *c["growth"], d_dx, d_dg, want_dx
     )
     return np.array(sigma), d_dx, d_dg
 
@@ -116,16 +69,7 @@ def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
     for _, xe, c in _cells(op, u):
         mixed = np.empty((8, 2))
         energy = growth_kernels.cell_gradient_growth_derivative(
-            xe,
-            c["dndx"],
-            c["n_pts"],
-            c["weights"],
-            c["inv_radius"],
-            *c["growth"],
-            *c["e"],
-            *c["moduli"],
-            c["axisymmetric"],
-            mixed,
+            xe, c["cell_data"], *c["growth"], mixed
         )
         assert energy == pytest.approx(_gradient(xe, c, c["growth"])[0], rel=1e-13)
         for k in range(2):
@@ -190,17 +134,6 @@ def test_inverted_cell_gives_nan_derivatives(rng):
     xe = xe.copy()
     xe[2] = xe[0] - 0.05  # fold one corner through the cell
     mixed = np.empty((8, 2))
-    energy = growth_kernels.cell_gradient_growth_derivative(
-        xe,
-        c["dndx"],
-        c["n_pts"],
-        c["weights"],
-        c["inv_radius"],
-        *c["growth"],
-        *c["e"],
-        *c["moduli"],
-        c["axisymmetric"],
-        mixed,
-    )
+    energy = growth_kernels.cell_gradient_growth_derivative(xe, c["cell_data"], *c["growth"], mixed)
     assert energy == np.inf
     assert np.all(np.isnan(mixed))

@@ -42,6 +42,9 @@ class ImplicitGrowthStep:
     source_increment : numpy.ndarray
         After :meth:`prepare`: the integral of the additive sources (eqs 13, 15) over the
         step per cell, or an empty array when none acts.
+    target_tangential_cells : numpy.ndarray
+        After :meth:`prepare`: the per-cell target sigma_bar_t0 at the end of the step
+        (eq 14), or an empty array when no effect sets one.
     """
 
     symmetric = False
@@ -111,8 +114,20 @@ class ImplicitGrowthStep:
         self.op.growth_r, self.op.growth_t = growth_r, growth_t
         target_t = model.tangential_target(tau_next)
         source = model.radial_source_integral(tau_next - dtau, tau_next)
-        self._target_t_cells = _EMPTY if target_t is None else np.ascontiguousarray(target_t)
         self.source_increment = _EMPTY if source is None else np.ascontiguousarray(source)
+        self.target_tangential_cells = (
+            _EMPTY if target_t is None else np.ascontiguousarray(target_t, dtype=float)
+        )
+        self._step_data = kernels.GrowthStepData(
+            growing=self.growing,
+            log_growth_start=self.g_start,
+            dtau_gamma=float(dtau / model.law.gamma_g),
+            inv_stress_scale=float(1.0 / model.stress_scale),
+            target_radial=float(model.law.target_radial),
+            target_tangential=float(model.law.target_tangential),
+            target_tangential_cells=self.target_tangential_cells,
+            source_increment=self.source_increment,
+        )
 
     def _run(self, u, want_hess):
         op = self.op
@@ -120,33 +135,14 @@ class ImplicitGrowthStep:
         residual = np.zeros(op.n_free)
         if want_hess:
             op._data[:] = 0.0
-        geo = op.geometry
         self.status[:] = kernels.OK
         args = (
             x,
-            op.grid.connectivity,
-            geo.shape_gradients,
-            geo.shape_values,
-            geo.weights,
-            geo.inverse_radius,
             op.growth_r,
             op.growth_t,
-            op.grid.radial_direction,
-            op.grid.tangential_direction,
-            op.shear_modulus,
-            op.bulk_modulus,
-            op.grid.axisymmetric,
-            self.growing,
-            self.g_start,
             self.g_local,
-            self.dtau / self.model.law.gamma_g,
-            1.0 / self.model.stress_scale,
-            self.model.law.target_radial,
-            self.model.law.target_tangential,
-            self._target_t_cells,
-            self.source_increment,
-            op.dofs.free_index,
-            op.pattern.cell_positions,
+            op.kernel_data,
+            self._step_data,
             want_hess,
             residual,
             op._data,

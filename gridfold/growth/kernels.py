@@ -14,6 +14,8 @@ cell by cell, with the pattern of the plain tangent (but unsymmetric). Cells tha
 by stress (the cortex, or every cell of an elastic core) keep their prescribed G.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import prange
 
@@ -22,7 +24,7 @@ from ..mechanics.growth_kernels import (
     cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
 )
-from ..mechanics.kernels import cell_energy, gather_cell, scatter_cell
+from ..mechanics.kernels import cell_energy, cell_view, gather_cell, scatter_cell
 
 LOCAL_TOLERANCE = 1e-12
 LOCAL_MAX_ITERATIONS = 40
@@ -32,40 +34,57 @@ LOCAL_FAILURE = 1
 INVERTED = 2
 
 
+class GrowthStepData(NamedTuple):
+    """The inputs of one implicit growth step that are constant during its Newton solve.
+
+    Attributes
+    ----------
+    growing : numpy.ndarray
+        Which cells grow by stress (eq 10), (n_cells,) bool.
+    log_growth_start : numpy.ndarray
+        log(G_r, G_t) of every cell at tau_n, (n_cells, 2).
+    dtau_gamma : float
+        dtau / Gamma_G.
+    inv_stress_scale : float
+        1 / (4 mu_f): sigma_bar = sigma / (4 mu_f) (eq 8).
+    target_radial, target_tangential : float
+        The law's target stresses sigma_bar_r0, sigma_bar_t0 (eq 10).
+    target_tangential_cells : numpy.ndarray
+        Per-cell sigma_bar_t0 at tau_n+1 (eq 14), (n_cells,), or empty when no effect sets it.
+    source_increment : numpy.ndarray
+        The additive source S of eqs 13/15 integrated over the step, (n_cells,), or empty.
+    """
+
+    growing: np.ndarray
+    log_growth_start: np.ndarray
+    dtau_gamma: float
+    inv_stress_scale: float
+    target_radial: float
+    target_tangential: float
+    target_tangential_cells: np.ndarray
+    source_increment: np.ndarray
+
+
 @jit
 def local_growth_update(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    g_start,
-    g,
-    dtau_gamma,
-    inv_4muf,
-    target_r,
-    target_t,
-    source_dtau,
-    jac_inv,
-    d_dx,
-    want_dx,
+    xe, cell_data, g_start, step, target_t, source_dtau, g, jac_inv, d_dx, want_dx
 ):
-    """Solve h(g) = 0 in place; fill ``jac_inv`` = (dh/dg)^-1 and, if ``want_dx`` (for the
-    tangent), ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK,
-    LOCAL_FAILURE, INVERTED)."""
+    """Solve h(g) = 0 in place for one cell.
+
+    ``cell_data`` are the cell's inputs, ``g_start`` (2,) its log growth at tau_n, ``step``
+    the :class:`GrowthStepData`, ``target_t`` and ``source_dtau`` the cell's sigma_bar_t0 and
+    integrated source. Fills ``jac_inv`` = (dh/dg)^-1 and, if ``want_dx`` (for the tangent),
+    ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK, LOCAL_FAILURE,
+    INVERTED)."""
     d_dg = np.empty((2, 2))
     h = np.empty(2)
     norm_old = np.inf
-    cell = (xe, dndx, n_pts, weights, inv_radius)
-    material = (e_r, e_t, mu, kappa, axisymmetric)
+    dtau_gamma = step.dtau_gamma
+    inv_4muf = step.inv_stress_scale
+    target_r = step.target_radial
     for _ in range(LOCAL_MAX_ITERATIONS):
         gr, gt = np.exp(g[0]), np.exp(g[1])
-        srr, stt = cell_centre_stress_derivatives(*cell, gr, gt, *material, d_dx, d_dg, False)
+        srr, stt = cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dg, False)
         if not np.isfinite(srr):
             return INVERTED
         h[0] = g[0] - g_start[0] - dtau_gamma * (srr * inv_4muf - target_r) - source_dtau / gr
@@ -83,7 +102,7 @@ def local_growth_update(
         norm = max(abs(h[0]), abs(h[1]))
         if norm < LOCAL_TOLERANCE:
             if want_dx:  # dsigma/dx at the solution, once
-                cell_centre_stress_derivatives(*cell, gr, gt, *material, d_dx, d_dg, True)
+                cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dg, True)
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
             return LOCAL_FAILURE
@@ -99,71 +118,48 @@ def local_growth_update(
 def _assemble_step(
     cells,
     x,
-    connectivity,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
     growth_r,
     growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    growing,
-    g_start,
     g_local,
-    dtau_gamma,
-    inv_4muf,
-    target_r,
-    target_t,
-    target_t_cells,
-    source_dtau_cells,
-    dof_map,
-    csr_pos,
+    grid_data,
+    step,
     want_hess,
     residual,
-    data,
+    csr_values,
     status,
 ):
     """Residual (and condensed tangent) of one implicit growth step over ``cells``.
 
     ``growth_r``/``growth_t`` hold the prescribed growth of non-growing cells and receive the
     local solution of growing ones; ``g_local`` (n_cells, 2) is the local start and solution.
-    ``target_t_cells`` and ``source_dtau_cells`` are empty when no effect asks for them.
+    ``step`` is the :class:`GrowthStepData`; ``residual`` and ``csr_values`` are added to.
     ``status[cell]`` receives the local status.
     """
-    has_target_field = target_t_cells.shape[0] > 0
-    has_source = source_dtau_cells.shape[0] > 0
+    has_target_field = step.target_tangential_cells.shape[0] > 0
+    has_source = step.source_increment.shape[0] > 0
+    growing = step.growing
+    connectivity = grid_data.connectivity
+    free_index = grid_data.free_index
+    csr_positions = grid_data.csr_positions
     for idx in prange(cells.shape[0]):
         cell = cells[idx]
         xe = gather_cell(x, connectivity, cell)
+        cell_data = cell_view(grid_data, cell)
         grad = np.empty(8)
         hess = np.empty((8, 8))
         jac_inv = np.empty((2, 2))
         d_dx = np.empty((2, 8))
         if growing[cell]:
-            tt = target_t_cells[cell] if has_target_field else target_t
-            src = source_dtau_cells[cell] if has_source else 0.0
+            tt = step.target_tangential_cells[cell] if has_target_field else step.target_tangential
+            src = step.source_increment[cell] if has_source else 0.0
             code = local_growth_update(
                 xe,
-                dndx[cell],
-                n_pts,
-                weights[cell],
-                inv_radius[cell],
-                e_r[cell],
-                e_t[cell],
-                mu[cell],
-                kappa[cell],
-                axisymmetric,
-                g_start[cell],
-                g_local[cell],
-                dtau_gamma,
-                inv_4muf,
-                target_r,
+                cell_data,
+                step.log_growth_start[cell],
+                step,
                 tt,
                 src,
+                g_local[cell],
                 jac_inv,
                 d_dx,
                 want_hess,
@@ -174,46 +170,17 @@ def _assemble_step(
             growth_r[cell] = np.exp(g_local[cell, 0])
             growth_t[cell] = np.exp(g_local[cell, 1])
         energy = cell_energy(
-            xe,
-            dndx[cell],
-            n_pts,
-            weights[cell],
-            inv_radius[cell],
-            growth_r[cell],
-            growth_t[cell],
-            e_r[cell],
-            e_t[cell],
-            mu[cell],
-            kappa[cell],
-            axisymmetric,
-            True,
-            want_hess,
-            grad,
-            hess,
+            xe, cell_data, growth_r[cell], growth_t[cell], True, want_hess, grad, hess
         )
         if not np.isfinite(energy):
             status[cell] = INVERTED
             continue
         if want_hess and growing[cell]:
             mixed = np.empty((8, 2))
-            cell_gradient_growth_derivative(
-                xe,
-                dndx[cell],
-                n_pts,
-                weights[cell],
-                inv_radius[cell],
-                growth_r[cell],
-                growth_t[cell],
-                e_r[cell],
-                e_t[cell],
-                mu[cell],
-                kappa[cell],
-                axisymmetric,
-                mixed,
-            )
+            cell_gradient_growth_derivative(xe, cell_data, growth_r[cell], growth_t[cell], mixed)
             # dG/dx = diag(G) (dh/dg)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
             dgdx = np.empty((2, 8))
-            scale = dtau_gamma * inv_4muf
+            scale = step.dtau_gamma * step.inv_stress_scale
             for c in range(8):
                 v0 = scale * (jac_inv[0, 0] * d_dx[0, c] + jac_inv[0, 1] * d_dx[1, c])
                 v1 = scale * (jac_inv[1, 0] * d_dx[0, c] + jac_inv[1, 1] * d_dx[1, c])
@@ -222,7 +189,17 @@ def _assemble_step(
             for r in range(8):
                 for c in range(8):
                     hess[r, c] += mixed[r, 0] * dgdx[0, c] + mixed[r, 1] * dgdx[1, c]
-        scatter_cell(cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data)
+        scatter_cell(
+            cell,
+            connectivity,
+            free_index,
+            csr_positions,
+            grad,
+            hess,
+            want_hess,
+            residual,
+            csr_values,
+        )
 
 
 assemble_step_serial = jit(renamed(_assemble_step, "assemble_step_serial"))

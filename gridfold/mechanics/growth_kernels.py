@@ -26,9 +26,10 @@ import numpy as np
 from .._jit import jit
 from .kernels import (
     CENTRE,
+    _bt_vector,
     _invariant_derivatives,
-    _point_operator,
     mean_dilatation,
+    point_operator,
     potential_derivatives,
 )
 
@@ -104,28 +105,15 @@ def potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
 
 
 @jit
-def cell_gradient_growth_derivative(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    out,
-):
+def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     """Mixed second derivative ``d2E_cell / dx dG`` of the discrete cell energy (eqs 1-5).
 
     Parameters
     ----------
-    xe, dndx, n_pts, weights, inv_radius, growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
-        As for :func:`~gridfold.mechanics.kernels.cell_energy` (one cell: ``xe`` (4, 2),
-        ``dndx`` (5, 4, 2), ``n_pts`` (5, 4), ``weights`` (4,), ``inv_radius`` (5,)).
+    xe, cell_data, growth_r, growth_t
+        As for :func:`~gridfold.mechanics.kernels.cell_energy`: the cell's node positions
+        (4, 2), its :class:`~gridfold.mechanics.kernel_data.CellKernelData` and its growth
+        stretches.
     out : numpy.ndarray
         (8, 2), receives ``d grad_r / d G_c`` with ``grad`` the (8,) energy gradient of
         ``cell_energy`` (node-major ``x0, y0, x1, ...``) and ``c = 0`` for G_r, ``1`` for G_t.
@@ -156,8 +144,19 @@ def cell_gradient_growth_derivative(
     ``g = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
     ``dphi/dg`` is :func:`potential_growth_derivatives`.
     """
+    axisymmetric = cell_data.axisymmetric
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
+    weights = cell_data.weights
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
     m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e = _growth_measures(
-        growth_r, growth_t, e_r, e_t, axisymmetric
+        growth_r,
+        growth_t,
+        cell_data.radial_direction,
+        cell_data.tangential_direction,
+        axisymmetric,
     )
     b = np.empty((5, 8))
     ds = np.empty(5)
@@ -177,22 +176,18 @@ def cell_gradient_growth_derivative(
     if axisymmetric:  # the mean dilatation (kernels.mean_dilatation)
         bq = np.empty((4, 5, 8))
         hjq = np.empty((4, 5, 5))
-        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
-        f0 = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        f0 = point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
         _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
-        for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += b[i, r] * dj[i]
-            dj0_x[r] = acc
+        _bt_vector(b, dj, dj0_x)
     if not jac0 > 0.0:
         out[:, :] = np.nan
         return np.inf
 
     energy = 0.0
     for q in range(4):
-        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             out[:, :] = np.nan
@@ -201,14 +196,8 @@ def cell_gradient_growth_derivative(
         d_g = potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
         w = weights[q]
         energy += w * phi
-        for r in range(8):
-            acc_s = 0.0
-            acc_j = 0.0
-            for i in range(5):
-                acc_s += b[i, r] * ds[i]
-                acc_j += b[i, r] * dj[i]
-            ds_x[r] = acc_s
-            dj_x[r] = acc_j
+        _bt_vector(b, ds, ds_x)
+        _bt_vector(b, dj, dj_x)
         for c in range(2):
             for k in range(2):
                 for n in range(2):
@@ -216,11 +205,7 @@ def cell_gradient_growth_derivative(
             s_c, _ = _invariant_derivatives(
                 f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
             )
-            for r in range(8):
-                acc = 0.0
-                for i in range(5):
-                    acc += b[i, r] * ds_c[i]
-                ds_cx[r] = acc
+            _bt_vector(b, ds_c, ds_cx)
             dphi_s = d_g[0] * dg[c]  # h[0, 0] = 0: phi is linear in s
             dphi_j = d_g[1] * dg[c] + h[1, 0] * s_c
             dphi_j0 = d_g[2] * dg[c] + h[2, 0] * s_c
@@ -232,23 +217,7 @@ def cell_gradient_growth_derivative(
 
 
 @jit
-def cell_centre_stress_derivatives(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    d_dx,
-    d_dg,
-    want_dx,
-):
+def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg, want_dx):
     """``sigma_rr``, ``sigma_tt`` at the cell centre (eq 2) and their exact derivatives.
 
     The definition is that of :func:`~gridfold.mechanics.kernels.cell_stress`: with
@@ -262,14 +231,14 @@ def cell_centre_stress_derivatives(
     ----------
     xe : numpy.ndarray
         Node positions of the cell, (4, 2).
-    dndx, n_pts, weights, inv_radius : numpy.ndarray
-        The cell's data of :class:`CellGeometry`: shape gradients (5, 4, 2), shape values
-        (5, 4), Gauss weights (4,) and 1/P (5,). The stress is taken at the centre (point
+    cell_data : CellKernelData
+        The cell's inputs (:func:`~gridfold.mechanics.kernels.cell_view`). The stress is
+        taken at its centre (point
         :data:`~gridfold.mechanics.kernels.CENTRE`); axisymmetric of ``Fbar = (Jbar/J)^(1/3) F``
         with the mean dilatation Jbar of the Gauss points (``F*`` below is then
         ``Fbar G^-1``, and ``dF*`` gains ``dalpha F G^-1``, ``alpha = (Jbar/J)^(1/3)``).
-    growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
-        Growth stretches, material directions (2,), moduli of the cell and the grid kind.
+    growth_r, growth_t : float
+        The cell's growth stretches.
     d_dx : numpy.ndarray
         (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)`` if ``want_dx``
         (else left as it is: the local growth iterations need only ``d_dg``).
@@ -297,15 +266,27 @@ def cell_centre_stress_derivatives(
 
     where ``dm = dF e_r`` is zero along the growth directions.
     """
+    axisymmetric = cell_data.axisymmetric
+    e_r = cell_data.radial_direction
+    e_t = cell_data.tangential_direction
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
     b = np.empty((5, 8))
-    f = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
+    f = point_operator(
+        b,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        axisymmetric,
+    )
     # F-bar scaling alpha = (Jbar/J)^(1/3) axisymmetric (1 in plane strain) and dalpha/dx
     alpha = 1.0
     dalpha_x = np.zeros(8)
     if axisymmetric:
         bq = np.empty((4, 5, 8))
         hjq = np.empty((4, 5, 5))
-        jbar = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dalpha_x)
+        jbar = mean_dilatation(xe, cell_data, bq, hjq, dalpha_x)
         jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
         if not (jbar > 0.0 and jc > 0.0):
             d_dx[:, :] = np.nan
@@ -318,11 +299,10 @@ def cell_centre_stress_derivatives(
         djc[2] = -f[1] * f[4]
         djc[3] = f[0] * f[4]
         djc[4] = f[0] * f[3] - f[1] * f[2]
+        djc_x = np.empty(8)
+        _bt_vector(b, djc, djc_x)
         for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += b[i, r] * djc[i]
-            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - acc / jc)
+            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - djc_x[r] / jc)
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     ginv = np.empty((2, 2))

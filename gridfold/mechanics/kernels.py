@@ -37,6 +37,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import jit, renamed
+from .kernel_data import CellKernelData
 
 N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
 CENTRE = 4
@@ -70,8 +71,13 @@ def potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
 
 
 @jit
-def _point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
-    """Fill b (5, 8) with df/dx_e at one point and return f (5,)."""
+def point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
+    """Fill b (5, 8) with df/dx_e at one point of a cell and return f (5,).
+
+    ``f = (F11, F12, F21, F22, F33)`` is linear in the node positions ``xe`` (4, 2): the
+    in-plane gradient from the shape gradients ``dndx`` (4, 2) at the point, ``F33 = rho / P``
+    axisymmetric (shape values ``n_q`` (4,), ``inv_radius`` = 1/P), 1 in plane strain.
+    """
     f = np.zeros(5)
     b[:, :] = 0.0
     for node in range(4):
@@ -151,69 +157,95 @@ def _bt_vector(b, v, out):
         out[r] = acc
 
 
+@jit(inline="always")
+def cell_view(grid_data, cell):
+    """The :class:`~gridfold.mechanics.kernel_data.CellKernelData` of ``cell`` (views)."""
+    return CellKernelData(
+        grid_data.shape_gradients[cell],
+        grid_data.shape_values,
+        grid_data.weights[cell],
+        grid_data.inverse_radius[cell],
+        grid_data.radial_direction[cell],
+        grid_data.tangential_direction[cell],
+        grid_data.shear_modulus[cell],
+        grid_data.bulk_modulus[cell],
+        grid_data.axisymmetric,
+    )
+
+
 @jit
-def mean_dilatation(xe, dndx, n_pts, weights, inv_radius, axisymmetric, bq, hjq, djbar_x):
+def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
     (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
     x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
     ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
 
-    Returns 0 if some ``J_q <= 0`` (an inverted cell).
+    Axisymmetric grids only. Returns 0 if some ``J_q <= 0`` (an inverted cell).
     """
     ds = np.empty(5)
     hs = np.empty((5, 5))
     dj = np.empty(5)
+    dj_x = np.empty(8)
     m = np.zeros((2, 2))  # J does not depend on the growth
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
+    weights = cell_data.weights
     total = weights[0] + weights[1] + weights[2] + weights[3]
     jbar = 0.0
     djbar_x[:] = 0.0
     for q in range(4):
-        f = _point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
-        _, jac = _invariant_derivatives(f, m, 1.0, axisymmetric, ds, hs, dj, hjq[q])
+        f = point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
+        _, jac = _invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
         if not jac > 0.0:
             return 0.0
         wq = weights[q] / total
         jbar += wq * jac
+        _bt_vector(bq[q], dj, dj_x)
         for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += bq[q, i, r] * dj[i]
-            djbar_x[r] += wq * acc
+            djbar_x[r] += wq * dj_x[r]
     return jbar
 
 
 @jit
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
-    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`."""
+    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
+    (``weights`` (4,): the cell's Gauss weights)."""
     total = weights[0] + weights[1] + weights[2] + weights[3]
     for q in range(4):
         _add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
 @jit
-def cell_energy(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    want_grad,
-    want_hess,
-    grad,
-    hess,
-):
+def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, hess):
     """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked.
 
-    Returns ``inf`` for an inverted cell (J <= 0 at a Gauss point or, in plane strain, at the
-    centre).
+    Parameters
+    ----------
+    xe : numpy.ndarray
+        Current node positions of the cell, (4, 2).
+    cell_data : CellKernelData
+        The cell's inputs (:func:`cell_view`).
+    growth_r, growth_t : float
+        The cell's growth stretches G_r, G_t (eq 4).
+    want_grad, want_hess : bool
+        Fill ``grad`` (8,) and ``hess`` (8, 8), node-major ``x0, y0, x1, ...``.
+
+    Returns
+    -------
+    float
+        The energy; ``inf`` for an inverted cell (J <= 0 at a Gauss point or, in plane
+        strain, at the centre).
     """
+    axisymmetric = cell_data.axisymmetric
+    e_r = cell_data.radial_direction
+    e_t = cell_data.tangential_direction
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
+    weights = cell_data.weights
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     m = np.empty((2, 2))
@@ -244,9 +276,9 @@ def cell_energy(
     bq = np.empty((4, 5, 8))
     hjq = np.empty((4, 5, 5))
     if axisymmetric:
-        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
-        f0 = _point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        f0 = point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
         _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
         _bt_vector(b0, dj, dj0_x)
     if not jac0 > 0.0:
@@ -260,7 +292,7 @@ def cell_energy(
     htot = np.empty((5, 5))
     weight_dphi_dj0 = 0.0
     for q in range(4):
-        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
@@ -310,45 +342,34 @@ def gather_cell(x, connectivity, cell):
 
 
 @jit
-def scatter_cell(cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data):
+def scatter_cell(
+    cell, connectivity, free_index, csr_positions, grad, hess, want_hess, residual, csr_values
+):
     """Add a cell's gradient (8,) to the residual and, if asked, its (8, 8) matrix into the
-    CSR data at the precomputed positions; prescribed dofs are skipped."""
+    CSR values at the precomputed positions; prescribed dofs are skipped (the arrays are
+    those of :class:`~gridfold.mechanics.kernel_data.GridKernelData`)."""
     for r in range(8):
-        dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
+        dof = free_index[2 * connectivity[cell, r // 2] + r % 2]
         if dof >= 0:
             residual[dof] += grad[r]
     if want_hess:
         for r in range(8):
             for c in range(8):
-                pos = csr_pos[cell, r, c]
+                pos = csr_positions[cell, r, c]
                 if pos >= 0:
-                    data[pos] += hess[r, c]
+                    csr_values[pos] += hess[r, c]
 
 
-def _assemble(
-    cells,
-    x,
-    connectivity,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    dof_map,
-    csr_pos,
-    want_grad,
-    want_hess,
-    residual,
-    data,
-):
+def _assemble(cells, x, growth_r, growth_t, grid_data, want_grad, want_hess, residual, csr_values):
     """Add the energy, residual and tangent of ``cells`` (cells of one colour when parallel:
-    no two share a node, so the scatter has no race)."""
+    no two share a node, so the scatter has no race).
+
+    ``x`` (n_nodes, 2) are the node positions, ``growth_r``/``growth_t`` (n_cells,) the growth
+    stretches; ``residual`` (n_free,) and ``csr_values`` (nnz,) are added to.
+    """
+    connectivity = grid_data.connectivity
+    free_index = grid_data.free_index
+    csr_positions = grid_data.csr_positions
     energy = 0.0
     for idx in prange(cells.shape[0]):
         cell = cells[idx]
@@ -357,17 +378,9 @@ def _assemble(
         hess = np.empty((8, 8))
         energy += cell_energy(
             xe,
-            dndx[cell],
-            n_pts,
-            weights[cell],
-            inv_radius[cell],
+            cell_view(grid_data, cell),
             growth_r[cell],
             growth_t[cell],
-            e_r[cell],
-            e_t[cell],
-            mu[cell],
-            kappa[cell],
-            axisymmetric,
             want_grad,
             want_hess,
             grad,
@@ -375,7 +388,15 @@ def _assemble(
         )
         if want_grad:
             scatter_cell(
-                cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data
+                cell,
+                connectivity,
+                free_index,
+                csr_positions,
+                grad,
+                hess,
+                want_hess,
+                residual,
+                csr_values,
             )
     return energy
 
@@ -385,94 +406,84 @@ assemble_parallel = jit(renamed(_assemble, "assemble_parallel"), parallel=True)
 
 
 @jit
-def cell_stress(
-    x,
-    connectivity,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    out,
-):
-    """Cauchy stress (eq 2) at each cell centre and its normal/shear parts along the material
-    directions carried by the deformation.
+def centre_stress(xe, cell_data, growth_r, growth_t, out):
+    """Cauchy stress (eq 2) at the centre of one cell and its normal/shear parts along the
+    material directions carried by the deformation.
 
     The stress is that of the F-bar deformation at the centre: ``Fbar = F`` in plane strain,
     ``Fbar = (Jbar/J)^(1/3) F`` axisymmetric (:func:`mean_dilatation`), so the volumetric
-    stress is that of the energy's ``J_0``. ``dndx`` (n_cells, 5, 4, 2), ``n_pts`` (5, 4),
-    ``weights`` (n_cells, 4) and ``inv_radius`` (n_cells, 5) are those of
-    :class:`~gridfold.mechanics.geometry.CellGeometry`.
+    stress is that of the energy's ``J_0``.
 
-    ``out`` (n_cells, 7) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in
-    plane strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
+    ``out`` (7,) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in plane
+    strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
     and sigma_rt = n_r.sigma.n_t with n_r = F e_r/|F e_r|, n_t = F e_t/|F e_t|.
     """
+    axisymmetric = cell_data.axisymmetric
     b = np.empty((5, 8))
-    xe = np.empty((4, 2))
-    bq = np.empty((4, 5, 8))
-    hjq = np.empty((4, 5, 5))
-    djx = np.empty(8)
-    for cell in range(connectivity.shape[0]):
-        for node in range(4):
-            xe[node, 0] = x[connectivity[cell, node], 0]
-            xe[node, 1] = x[connectivity[cell, node], 1]
-        f = _point_operator(
-            b, xe, dndx[cell, CENTRE], n_pts[CENTRE], inv_radius[cell, CENTRE], axisymmetric
-        )
-        fbar = 1.0
-        if axisymmetric:
-            jbar = mean_dilatation(
-                xe, dndx[cell], n_pts, weights[cell], inv_radius[cell], True, bq, hjq, djx
-            )
-            fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
-        er = e_r[cell]
-        et = e_t[cell]
-        # G^-1 in the x-y basis
-        ginv = np.empty((2, 2))
+    f = point_operator(
+        b,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        axisymmetric,
+    )
+    fbar = 1.0
+    if axisymmetric:
+        bq = np.empty((4, 5, 8))
+        hjq = np.empty((4, 5, 5))
+        djx = np.empty(8)
+        jbar = mean_dilatation(xe, cell_data, bq, hjq, djx)
+        fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
+    er = cell_data.radial_direction
+    et = cell_data.tangential_direction
+    # G^-1 in the x-y basis
+    ginv = np.empty((2, 2))
+    for k in range(2):
+        for n in range(2):
+            ginv[k, n] = er[k] * er[n] / growth_r + et[k] * et[n] / growth_t
+    fe = np.zeros((3, 3))
+    for i in range(2):
         for k in range(2):
-            for n in range(2):
-                ginv[k, n] = er[k] * er[n] / growth_r[cell] + et[k] * et[n] / growth_t[cell]
-        fe = np.zeros((3, 3))
-        for i in range(2):
-            for k in range(2):
-                fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-        fe[2, 2] = f[4] / growth_t[cell] if axisymmetric else 1.0
-        if axisymmetric:
-            for i in range(3):
-                for k in range(3):
-                    fe[i, k] *= fbar
-        jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
-        bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
+            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+    fe[2, 2] = f[4] / growth_t if axisymmetric else 1.0
+    if axisymmetric:
         for i in range(3):
-            for j in range(3):
-                for k in range(3):
-                    bl[i, j] += fe[i, k] * fe[j, k]
-        i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-        iso = mu[cell] * jac ** (-5.0 / 3.0)
-        vol = kappa[cell] * (jac - 1.0)
-        sig = iso * bl
-        for i in range(3):
-            sig[i, i] += vol - iso * i1 / 3.0
-        nr0 = f[0] * er[0] + f[1] * er[1]
-        nr1 = f[2] * er[0] + f[3] * er[1]
-        nt0 = f[0] * et[0] + f[1] * et[1]
-        nt1 = f[2] * et[0] + f[3] * et[1]
-        lr = np.sqrt(nr0 * nr0 + nr1 * nr1)
-        lt = np.sqrt(nt0 * nt0 + nt1 * nt1)
-        nr0, nr1, nt0, nt1 = nr0 / lr, nr1 / lr, nt0 / lt, nt1 / lt
-        out[cell, 0] = sig[0, 0]
-        out[cell, 1] = sig[1, 1]
-        out[cell, 2] = sig[0, 1]
-        out[cell, 3] = sig[2, 2]
-        out[cell, 4] = sig[0, 0] * nr0 * nr0 + 2 * sig[0, 1] * nr0 * nr1 + sig[1, 1] * nr1 * nr1
-        out[cell, 5] = sig[0, 0] * nt0 * nt0 + 2 * sig[0, 1] * nt0 * nt1 + sig[1, 1] * nt1 * nt1
-        out[cell, 6] = (
-            sig[0, 0] * nr0 * nt0 + sig[0, 1] * (nr0 * nt1 + nr1 * nt0) + sig[1, 1] * nr1 * nt1
-        )
+            for k in range(3):
+                fe[i, k] *= fbar
+    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
+    bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                bl[i, j] += fe[i, k] * fe[j, k]
+    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+    iso = cell_data.shear_modulus * jac ** (-5.0 / 3.0)
+    vol = cell_data.bulk_modulus * (jac - 1.0)
+    sig = iso * bl
+    for i in range(3):
+        sig[i, i] += vol - iso * i1 / 3.0
+    nr0 = f[0] * er[0] + f[1] * er[1]
+    nr1 = f[2] * er[0] + f[3] * er[1]
+    nt0 = f[0] * et[0] + f[1] * et[1]
+    nt1 = f[2] * et[0] + f[3] * et[1]
+    lr = np.sqrt(nr0 * nr0 + nr1 * nr1)
+    lt = np.sqrt(nt0 * nt0 + nt1 * nt1)
+    nr0, nr1, nt0, nt1 = nr0 / lr, nr1 / lr, nt0 / lt, nt1 / lt
+    out[0] = sig[0, 0]
+    out[1] = sig[1, 1]
+    out[2] = sig[0, 1]
+    out[3] = sig[2, 2]
+    out[4] = sig[0, 0] * nr0 * nr0 + 2 * sig[0, 1] * nr0 * nr1 + sig[1, 1] * nr1 * nr1
+    out[5] = sig[0, 0] * nt0 * nt0 + 2 * sig[0, 1] * nt0 * nt1 + sig[1, 1] * nt1 * nt1
+    out[6] = sig[0, 0] * nr0 * nt0 + sig[0, 1] * (nr0 * nt1 + nr1 * nt0) + sig[1, 1] * nr1 * nt1
+
+
+@jit
+def cell_stress(x, growth_r, growth_t, grid_data, out):
+    """:func:`centre_stress` of every cell: ``out`` (n_cells, 7) from the node positions
+    ``x`` (n_nodes, 2) and the growth stretches ``growth_r``, ``growth_t`` (n_cells,)."""
+    connectivity = grid_data.connectivity
+    for cell in range(connectivity.shape[0]):
+        xe = gather_cell(x, connectivity, cell)
+        centre_stress(xe, cell_view(grid_data, cell), growth_r[cell], growth_t[cell], out[cell])

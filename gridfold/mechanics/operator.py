@@ -11,6 +11,7 @@ from ..grids import MaterialGrid
 from . import kernels
 from .boundary import Dirichlet, DofMap
 from .geometry import CellGeometry
+from .kernel_data import GridKernelData, build_kernel_data
 from .material import Material
 from .ordering import dof_ordering
 from .sparsity import CsrPattern
@@ -70,6 +71,14 @@ class HyperelasticOperator:
         self.dofs = DofMap.from_conditions(grid, self.conditions)
         self.pattern = CsrPattern.build(grid.connectivity, self.dofs.free_index)
         self.shear_modulus, self.bulk_modulus = material.cell_moduli(grid)
+        self.kernel_data: GridKernelData = build_kernel_data(
+            grid,
+            self.geometry,
+            self.shear_modulus,
+            self.bulk_modulus,
+            self.dofs.free_index,
+            self.pattern.cell_positions,
+        )
         self.growth_r = np.ones(grid.n_cells)
         self.growth_t = np.ones(grid.n_cells)
         self.external_force = (
@@ -141,23 +150,11 @@ class HyperelasticOperator:
         residual = np.zeros(self.n_free) if want_grad else np.zeros(0)
         if want_hess:
             self._data[:] = 0.0
-        geo = self.geometry
         args = (
             x,
-            self.grid.connectivity,
-            geo.shape_gradients,
-            geo.shape_values,
-            geo.weights,
-            geo.inverse_radius,
             self.growth_r,
             self.growth_t,
-            self.grid.radial_direction,
-            self.grid.tangential_direction,
-            self.shear_modulus,
-            self.bulk_modulus,
-            self.grid.axisymmetric,
-            self.dofs.free_index,
-            self.pattern.cell_positions,
+            self.kernel_data,
             want_grad,
             want_hess,
             residual,
@@ -208,22 +205,8 @@ class HyperelasticOperator:
     def stress(self, positions: np.ndarray) -> dict[str, np.ndarray]:
         """Cauchy stress per cell centre (eq 2), see :func:`kernels.cell_stress`."""
         out = np.empty((self.grid.n_cells, 7))
-        geo = self.geometry
         kernels.cell_stress(
-            np.ascontiguousarray(positions),
-            self.grid.connectivity,
-            geo.shape_gradients,
-            geo.shape_values,
-            geo.weights,
-            geo.inverse_radius,
-            self.growth_r,
-            self.growth_t,
-            self.grid.radial_direction,
-            self.grid.tangential_direction,
-            self.shear_modulus,
-            self.bulk_modulus,
-            self.grid.axisymmetric,
-            out,
+            np.ascontiguousarray(positions), self.growth_r, self.growth_t, self.kernel_data, out
         )
         names = ("xx", "yy", "xy", "zz", "rr", "tt", "rt")
         return {name: out[:, k] for k, name in enumerate(names)}
