@@ -109,7 +109,7 @@ def test_parallel_assembly_equals_serial(kind, rng):
     assert energy_p == pytest.approx(energy, rel=1e-13)
     np.testing.assert_allclose(residual_p, residual, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(tangent_p.toarray(), tangent.toarray(), rtol=1e-12, atol=1e-12)
-    colours = threaded._colours
+    colours = threaded.assembly.cell_sets
     for cells in colours:  # no node shared within a colour
         nodes = op.grid.connectivity[cells].ravel()
         assert len(np.unique(nodes)) == len(nodes)

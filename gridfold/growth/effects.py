@@ -55,6 +55,10 @@ class Effect:
     def cortex_tangential_growth(self, tau: float) -> np.ndarray | None:
         return None
 
+    def cortex_tangential_rate(self, tau: float) -> np.ndarray | None:
+        """d/dtau of :meth:`cortex_tangential_growth` (for explicit steppers), or None."""
+        return None
+
     def breakpoints(self) -> tuple[float, ...]:
         """Times at which the effect switches off (steps land on them)."""
         return ()
@@ -179,3 +183,6 @@ class CortexGrowthPattern(Effect):
 
     def cortex_tangential_growth(self, tau):
         return 1.0 + tau * self._rate
+
+    def cortex_tangential_rate(self, tau):
+        return self._rate

@@ -71,7 +71,6 @@ class ImplicitGrowthStep:
             self._diagonal = op.pattern.diagonal_positions
         self.growing = model.growing.astype(np.bool_)
         self.status = np.zeros(op.grid.n_cells, dtype=np.int64)
-        self._cells = np.arange(op.grid.n_cells)
 
     @property
     def n_free(self) -> int:
@@ -134,7 +133,7 @@ class ImplicitGrowthStep:
         x = op.positions(u)
         residual = np.zeros(op.n_free)
         if want_hess:
-            op._data[:] = 0.0
+            op.assembly.zero()
         self.status[:] = kernels.OK
         args = (
             x,
@@ -145,21 +144,19 @@ class ImplicitGrowthStep:
             self._step_data,
             want_hess,
             residual,
-            op._data,
+            op.assembly.values,
             self.status,
         )
-        if op.parallel:  # cells of one colour share no node: a race-free scatter
-            for cells in op._colours:
-                kernels.assemble_step_parallel(cells, *args)
-        else:
-            kernels.assemble_step_serial(self._cells, *args)
+        assemble = kernels.assemble_step_parallel if op.parallel else kernels.assemble_step_serial
+        for cells in op.assembly.cell_sets:  # cells of one set share no node: no race
+            assemble(cells, *args)
         if np.any(self.status != kernels.OK):
             residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
         if self.viscosity:
             drag = self._drag / self.dtau
             residual += drag * (u - self.u_start)
             if want_hess:
-                op._data[self._diagonal] += drag
+                op.assembly.values[self._diagonal] += drag
         return residual
 
     def energy_residual(self, u):

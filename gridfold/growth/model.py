@@ -116,7 +116,7 @@ class GrowthModel:
         if self._cortex_pattern is None:
             rate_t[self.cortex] = 1.0
         else:
-            rate_t[self.cortex] = self._cortex_pattern._rate[self.cortex]
+            rate_t[self.cortex] = self._cortex_pattern.cortex_tangential_rate(tau)[self.cortex]
         if not self.law.grows_core:
             return rate_r, rate_t
         core = self.growing

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -33,6 +34,32 @@ def cell_colours(connectivity: np.ndarray, n_nodes: int) -> list[np.ndarray]:
         for n in nodes:
             node_colours[n].add(c)
     return [np.flatnonzero(colour == c) for c in range(colour.max() + 1)]
+
+
+@dataclass(eq=False)
+class TangentAssembly:
+    """Where the kernels add the tangent, and which cells one kernel call assembles.
+
+    Another evaluation on the same grid (the implicit growth step) adds into the same
+    buffer, so :meth:`HyperelasticOperator.tangent_matrix` returns whichever was assembled
+    last.
+
+    Attributes
+    ----------
+    values : numpy.ndarray
+        The CSR values of the tangent on the operator's fixed pattern, (nnz,).
+    cell_sets : list of numpy.ndarray
+        The cells of each kernel call: all cells in one set for the serial kernel; for the
+        parallel one the colours of :func:`cell_colours` (no two cells of a set share a
+        node, so the threads' scatter has no race).
+    """
+
+    values: np.ndarray
+    cell_sets: list[np.ndarray]
+
+    def zero(self) -> None:
+        """Zero the tangent values before an assembly."""
+        self.values[:] = 0.0
 
 
 class HyperelasticOperator:
@@ -87,9 +114,14 @@ class HyperelasticOperator:
             else np.asarray(external_force, dtype=float).reshape(-1, 2)
         )
         self.parallel = parallel
-        self._cells = [np.arange(grid.n_cells)]
-        self._colours = cell_colours(grid.connectivity, grid.n_nodes) if parallel else None
-        self._data = np.zeros(self.pattern.nnz)
+        self.assembly = TangentAssembly(
+            values=np.zeros(self.pattern.nnz),
+            cell_sets=(
+                cell_colours(grid.connectivity, grid.n_nodes)
+                if parallel
+                else [np.arange(grid.n_cells)]
+            ),
+        )
         self._indices32 = self.pattern.indices.astype(np.int32)
         self._indptr32 = self.pattern.indptr.astype(np.int32)
         self._x_full = self.reference_positions()
@@ -149,7 +181,7 @@ class HyperelasticOperator:
         x = self.positions(u)
         residual = np.zeros(self.n_free) if want_grad else np.zeros(0)
         if want_hess:
-            self._data[:] = 0.0
+            self.assembly.zero()
         args = (
             x,
             self.growth_r,
@@ -158,12 +190,10 @@ class HyperelasticOperator:
             want_grad,
             want_hess,
             residual,
-            self._data,
+            self.assembly.values,
         )
-        if self.parallel:
-            energy = sum(kernels.assemble_parallel(c, *args) for c in self._colours)
-        else:
-            energy = kernels.assemble_serial(self._cells[0], *args)
+        assemble = kernels.assemble_parallel if self.parallel else kernels.assemble_serial
+        energy = sum(assemble(cells, *args) for cells in self.assembly.cell_sets)
         if self.external_force is not None:
             displacement = x - self.grid.node_positions
             energy -= float(np.sum(self.external_force * displacement))
@@ -198,7 +228,7 @@ class HyperelasticOperator:
         """The last assembled tangent as a CSR matrix sharing the pattern's arrays."""
         n = self.n_free
         return sp.csr_matrix(
-            (self._data, self._indices32, self._indptr32), shape=(n, n), copy=False
+            (self.assembly.values, self._indices32, self._indptr32), shape=(n, n), copy=False
         )
 
     # post-processing -----------------------------------------------------------------------
