@@ -28,7 +28,11 @@ from .kernels import (
     CENTRE,
     _bt_vector,
     _invariant_derivatives,
+    cauchy_stress,
+    elastic_deformation,
+    growth_constants,
     mean_dilatation,
+    planar_tensor,
     point_operator,
     potential_derivatives,
 )
@@ -49,30 +53,21 @@ def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     m = np.empty((2, 2))
+    planar_tensor(inv_gr**2, inv_gt**2, e_r, e_t, m)
     dm = np.empty((2, 2, 2))
-    for k in range(2):
-        for n in range(2):
-            rr = e_r[k] * e_r[n]
-            tt = e_t[k] * e_t[n]
-            m[k, n] = inv_gr**2 * rr + inv_gt**2 * tt
-            dm[k, n, 0] = -2.0 * inv_gr**3 * rr
-            dm[k, n, 1] = -2.0 * inv_gt**3 * tt
+    planar_tensor(-2.0 * inv_gr**3, 0.0, e_r, e_t, dm[:, :, 0])
+    planar_tensor(0.0, -2.0 * inv_gt**3, e_r, e_t, dm[:, :, 1])
+    det_growth, g33_inv2, p, a, e = growth_constants(growth_r, growth_t, axisymmetric)
     dg33_inv2 = np.zeros(2)
-    dg = np.empty(2)
+    d_det_growth = np.empty(2)
     if axisymmetric:
-        g = growth_r * growth_t * growth_t
-        dg[0] = growth_t * growth_t
-        dg[1] = 2.0 * growth_r * growth_t
-        g33_inv2 = inv_gt * inv_gt
+        d_det_growth[0] = growth_t * growth_t
+        d_det_growth[1] = 2.0 * growth_r * growth_t
         dg33_inv2[1] = -2.0 * inv_gt**3
-        p, a, e = 2.0 / 3.0, 0.0, 0.0
     else:
-        g = growth_r * growth_t
-        dg[0] = growth_t
-        dg[1] = growth_r
-        g33_inv2 = 1.0
-        p, a, e = 1.0, 1.0 / 3.0, 1.0
-    return m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e
+        d_det_growth[0] = growth_t
+        d_det_growth[1] = growth_r
+    return m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e
 
 
 @jit
@@ -306,18 +301,9 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     ginv = np.empty((2, 2))
-    rr = np.empty((2, 2))
-    tt = np.empty((2, 2))
-    for k in range(2):
-        for n in range(2):
-            rr[k, n] = e_r[k] * e_r[n]
-            tt[k, n] = e_t[k] * e_t[n]
-            ginv[k, n] = rr[k, n] * inv_gr + tt[k, n] * inv_gt
-    fe = np.zeros((3, 3))
-    for i in range(2):
-        for k in range(2):
-            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+    planar_tensor(inv_gr, inv_gt, e_r, e_t, ginv)
+    fe = np.empty((3, 3))
+    elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
     fe_u = fe.copy()  # F G^-1 before the F-bar scaling
     if axisymmetric:
         for i in range(3):
@@ -329,19 +315,9 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         d_dx[:, :] = np.nan
         d_dg[:, :] = np.nan
         return np.nan, np.nan
-    bl = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                bl[i, j] += fe[i, k] * fe[j, k]
-    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-    iso = mu * jac ** (-5.0 / 3.0)
-    vol = kappa * (jac - 1.0)
-    sig = np.empty((2, 2))
-    for i in range(2):
-        for j in range(2):
-            sig[i, j] = iso * bl[i, j]
-        sig[i, i] += vol - iso * i1 / 3.0
+    bl = np.empty((3, 3))
+    sig = np.empty((3, 3))
+    _, iso, i1 = cauchy_stress(fe, mu, kappa, bl, sig)
     # unnormalised directions m = F e (columns: r, t)
     mv = np.empty((2, 2))
     for i in range(2):
@@ -369,9 +345,7 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         vt = 1.0 if v == 9 else 0.0
         for i in range(5):
             df[i] = b[i, v] if v < 8 else 0.0
-        for k in range(2):
-            for n in range(2):
-                dginv[k, n] = -vr * inv_gr * inv_gr * rr[k, n] - vt * inv_gt * inv_gt * tt[k, n]
+        planar_tensor(-vr * inv_gr * inv_gr, -vt * inv_gt * inv_gt, e_r, e_t, dginv)
         for i in range(2):
             for k in range(2):
                 dfe[i, k] = (

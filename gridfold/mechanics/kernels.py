@@ -174,6 +174,76 @@ def cell_view(grid_data, cell):
 
 
 @jit
+def planar_tensor(c_r, c_t, e_r, e_t, out):
+    """``out`` (2, 2) = c_r e_r e_r^T + c_t e_t e_t^T in the x-y basis.
+
+    With ``(1/G_r, 1/G_t)`` this is G^-1 (eq 4), with ``(G_r^-2, G_t^-2)`` the metric
+    ``M = G^-T G^-1`` of the energy, with their derivatives in (G_r, G_t) their derivatives.
+    """
+    for k in range(2):
+        for n in range(2):
+            out[k, n] = c_r * e_r[k] * e_r[n] + c_t * e_t[k] * e_t[n]
+
+
+@jit
+def growth_constants(growth_r, growth_t, axisymmetric):
+    """The growth-dependent scalars of :func:`potential_derivatives`.
+
+    Returns
+    -------
+    tuple
+        ``(det_growth, g33_inv2, p, a, e)``: ``det G`` (``G_r G_t`` in plane strain,
+        ``G_r G_t^2`` axisymmetric), ``G_33^-2`` (1 in plane strain) and the exponents of the
+        module docstring.
+    """
+    if axisymmetric:
+        inv_gt = 1.0 / growth_t
+        return growth_r * growth_t * growth_t, inv_gt * inv_gt, 2.0 / 3.0, 0.0, 0.0
+    return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
+
+
+@jit
+def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
+    """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
+    ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
+    plane strain."""
+    fe[:, :] = 0.0
+    for i in range(2):
+        for k in range(2):
+            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+
+
+@jit
+def cauchy_stress(fe, mu, kappa, bl, sig):
+    """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
+
+    ``sigma = mu J*^(-5/3) (b - tr(b)/3 I) + kappa (J* - 1) I`` with ``b = F* F*^T``.
+    ``fe`` (3, 3) is F* (``J* > 0`` is the caller's to check); ``bl`` (3, 3) receives b and
+    ``sig`` (3, 3) sigma.
+
+    Returns
+    -------
+    tuple of float
+        ``(J*, iso, tr b)`` with ``iso = mu J*^(-5/3)``, for derivatives of sigma.
+    """
+    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
+    bl[:, :] = 0.0
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                bl[i, j] += fe[i, k] * fe[j, k]
+    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+    iso = mu * jac ** (-5.0 / 3.0)
+    vol = kappa * (jac - 1.0)
+    for i in range(3):
+        for j in range(3):
+            sig[i, j] = iso * bl[i, j]
+        sig[i, i] += vol - iso * i1 / 3.0
+    return jac, iso, i1
+
+
+@jit
 def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
     (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
@@ -248,18 +318,9 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
     inv_radius = cell_data.inverse_radius
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
-    m = np.empty((2, 2))
-    for k in range(2):
-        for n in range(2):
-            m[k, n] = inv_gr**2 * e_r[k] * e_r[n] + inv_gt**2 * e_t[k] * e_t[n]
-    if axisymmetric:
-        g = growth_r * growth_t * growth_t
-        g33_inv2 = inv_gt * inv_gt
-        p, a, e = 2.0 / 3.0, 0.0, 0.0
-    else:
-        g = growth_r * growth_t
-        g33_inv2 = 1.0
-        p, a, e = 1.0, 1.0 / 3.0, 1.0
+    m = np.empty((2, 2))  # the metric G^-T G^-1
+    planar_tensor(inv_gr**2, inv_gt**2, e_r, e_t, m)
+    det_growth, g33_inv2, p, a, e = growth_constants(growth_r, growth_t, axisymmetric)
 
     b = np.empty((5, 8))
     ds = np.empty(5)
@@ -296,7 +357,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
-        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
         if not (want_grad or want_hess):
@@ -437,32 +498,18 @@ def centre_stress(xe, cell_data, growth_r, growth_t, out):
         fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
     er = cell_data.radial_direction
     et = cell_data.tangential_direction
-    # G^-1 in the x-y basis
+    inv_gt = 1.0 / growth_t
     ginv = np.empty((2, 2))
-    for k in range(2):
-        for n in range(2):
-            ginv[k, n] = er[k] * er[n] / growth_r + et[k] * et[n] / growth_t
-    fe = np.zeros((3, 3))
-    for i in range(2):
-        for k in range(2):
-            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-    fe[2, 2] = f[4] / growth_t if axisymmetric else 1.0
+    planar_tensor(1.0 / growth_r, inv_gt, er, et, ginv)
+    fe = np.empty((3, 3))
+    elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
     if axisymmetric:
         for i in range(3):
             for k in range(3):
                 fe[i, k] *= fbar
-    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
-    bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                bl[i, j] += fe[i, k] * fe[j, k]
-    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-    iso = cell_data.shear_modulus * jac ** (-5.0 / 3.0)
-    vol = cell_data.bulk_modulus * (jac - 1.0)
-    sig = iso * bl
-    for i in range(3):
-        sig[i, i] += vol - iso * i1 / 3.0
+    bl = np.empty((3, 3))
+    sig = np.empty((3, 3))
+    cauchy_stress(fe, cell_data.shear_modulus, cell_data.bulk_modulus, bl, sig)
     nr0 = f[0] * er[0] + f[1] * er[1]
     nr1 = f[2] * er[0] + f[3] * er[1]
     nt0 = f[0] * et[0] + f[1] * et[1]
