@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mechanics import HyperelasticOperator
-from . import kernels
+from . import step_kernel
 from .model import GrowthModel
 
 _EMPTY = np.zeros(0)
@@ -17,7 +17,7 @@ class ImplicitGrowthStep:
 
     The unknowns are the free node positions, as for :class:`HyperelasticOperator`; every
     evaluation first solves the local growth update of each core cell
-    (:mod:`gridfold.growth.kernels`). The tangent is the consistent condensed one, so Newton
+    (:mod:`gridfold.growth.step_kernel`). The tangent is the consistent condensed one, so Newton
     converges quadratically for any dtau / Gamma_G; it is unsymmetric and there is no energy,
     so the line search uses the residual norm.
 
@@ -101,15 +101,15 @@ class ImplicitGrowthStep:
         if self.viscosity and u_start is None:
             raise ValueError("a viscous step needs the positions at the start of the step")
         self.u_start = None if u_start is None else np.array(u_start, dtype=float)
-        self.g_start = np.ascontiguousarray(log_growth_start, dtype=float)
-        self.g_local = self.g_start.copy()
+        self.log_growth_start = np.ascontiguousarray(log_growth_start, dtype=float)
+        self._log_growth_local = self.log_growth_start.copy()
         self.dtau = dtau
         self.tau_next = tau_next
-        growth_r = np.exp(self.g_start[:, 0])
-        growth_t = np.exp(self.g_start[:, 1])
+        growth_r = np.exp(self.log_growth_start[:, 0])
+        growth_t = np.exp(self.log_growth_start[:, 1])
         model.prescribed_growth(tau_next, growth_r, growth_t)
-        self.g_local[~self.growing, 0] = np.log(growth_r[~self.growing])
-        self.g_local[~self.growing, 1] = np.log(growth_t[~self.growing])
+        self._log_growth_local[~self.growing, 0] = np.log(growth_r[~self.growing])
+        self._log_growth_local[~self.growing, 1] = np.log(growth_t[~self.growing])
         self.op.growth_r, self.op.growth_t = growth_r, growth_t
         target_t = model.tangential_target(tau_next)
         source = model.radial_source_integral(tau_next - dtau, tau_next)
@@ -117,9 +117,9 @@ class ImplicitGrowthStep:
         self.target_tangential_cells = (
             _EMPTY if target_t is None else np.ascontiguousarray(target_t, dtype=float)
         )
-        self._step_data = kernels.GrowthStepData(
+        self._step_data = step_kernel.GrowthStepData(
             growing=self.growing,
-            log_growth_start=self.g_start,
+            log_growth_start=self.log_growth_start,
             dtau_gamma=float(dtau / model.law.gamma_g),
             inv_stress_scale=float(1.0 / model.stress_scale),
             target_radial=float(model.law.target_radial),
@@ -134,12 +134,12 @@ class ImplicitGrowthStep:
         residual = np.zeros(op.n_free)
         if want_hess:
             op.assembly.zero()
-        self.status[:] = kernels.OK
+        self.status[:] = step_kernel.OK
         args = (
             x,
             op.growth_r,
             op.growth_t,
-            self.g_local,
+            self._log_growth_local,
             op.kernel_data,
             self._step_data,
             want_hess,
@@ -147,10 +147,12 @@ class ImplicitGrowthStep:
             op.assembly.values,
             self.status,
         )
-        assemble = kernels.assemble_step_parallel if op.parallel else kernels.assemble_step_serial
+        assemble = (
+            step_kernel.assemble_step_parallel if op.parallel else step_kernel.assemble_step_serial
+        )
         for cells in op.assembly.cell_sets:  # cells of one set share no node: no race
             assemble(cells, *args)
-        if np.any(self.status != kernels.OK):
+        if np.any(self.status != step_kernel.OK):
             residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
         if self.viscosity:
             drag = self._drag / self.dtau
@@ -171,4 +173,4 @@ class ImplicitGrowthStep:
     @property
     def log_growth(self) -> np.ndarray:
         """log(G_r, G_t) of every cell after the last evaluation, (n_cells, 2)."""
-        return self.g_local
+        return self._log_growth_local

@@ -24,10 +24,11 @@ interior nodes for uniform p.
 
 With ``s = |F G^-1|^2`` over the stretched directions, ``e`` the passive part of ``I1``
 (``F_zz = G_zz = 1`` in plane strain, so ``e = 1``; ``e = 0`` axisymmetric, where the hoop
-stretch is active), ``g = det G``, ``p = 2/d`` and ``a = p - 2/3``, eq 3 becomes
+stretch is active), ``J_G = det G`` (``det_growth`` in the code), ``p = 2/d`` and
+``a = p - 2/3``, eq 3 becomes
 
-    phi(s, J, J0) = (mu/2) g^(5/3) (s J0^a J^-p + e J0^(-2/3)) - 3 g mu / 2
-                    + kappa/(2 g) (J0 - g)^2,
+    phi(s, J, J0) = (mu/2) J_G^(5/3) (s J0^a J^-p + e J0^(-2/3)) - 3 J_G mu / 2
+                    + kappa/(2 J_G) (J0 - J_G)^2,
 
 whose derivatives in (s, J, J0) are closed forms; the chain rule through the linear maps
 ``f_q = B_q x_e`` (f = F11, F12, F21, F22, F33) gives the cell's gradient and Hessian.
@@ -44,30 +45,43 @@ CENTRE = 4
 
 
 @jit
-def potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
+def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     """phi(s, J, J0) and its first and second derivatives (see module docstring).
 
     Returns
     -------
     tuple
-        (phi, d (3,), h (3, 3)) in the variable order (s, J, J0).
+        (phi, dphi (3,), d2phi (3, 3)) in the variable order (s, J, J0).
     """
-    c = 0.5 * mu * g ** (5.0 / 3.0)
+    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
     j0a = jac0**a
     jp = jac ** (-p)
     t1 = c * s * j0a * jp
-    phi = t1 + c * e * jac0 ** (-2.0 / 3.0) - 1.5 * g * mu + 0.5 * kappa / g * (jac0 - g) ** 2
-    d = np.empty(3)
-    h = np.zeros((3, 3))
-    d[0] = c * j0a * jp
-    d[1] = -p * t1 / jac
-    d[2] = a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0) + kappa / g * (jac0 - g)
-    h[0, 1] = h[1, 0] = -p * d[0] / jac
-    h[0, 2] = h[2, 0] = a * d[0] / jac0
-    h[1, 1] = p * (p + 1.0) * t1 / jac**2
-    h[1, 2] = h[2, 1] = -p * a * t1 / (jac * jac0)
-    h[2, 2] = a * (a - 1.0) * t1 / jac0**2 + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0) + kappa / g
-    return phi, d, h
+    phi = (
+        t1
+        + c * e * jac0 ** (-2.0 / 3.0)
+        - 1.5 * det_growth * mu
+        + 0.5 * kappa / det_growth * (jac0 - det_growth) ** 2
+    )
+    dphi = np.empty(3)
+    d2phi = np.zeros((3, 3))
+    dphi[0] = c * j0a * jp
+    dphi[1] = -p * t1 / jac
+    dphi[2] = (
+        a * t1 / jac0
+        - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
+        + kappa / det_growth * (jac0 - det_growth)
+    )
+    d2phi[0, 1] = d2phi[1, 0] = -p * dphi[0] / jac
+    d2phi[0, 2] = d2phi[2, 0] = a * dphi[0] / jac0
+    d2phi[1, 1] = p * (p + 1.0) * t1 / jac**2
+    d2phi[1, 2] = d2phi[2, 1] = -p * a * t1 / (jac * jac0)
+    d2phi[2, 2] = (
+        a * (a - 1.0) * t1 / jac0**2
+        + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0)
+        + kappa / det_growth
+    )
+    return phi, dphi, d2phi
 
 
 @jit
@@ -130,21 +144,21 @@ def _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
 
 
 @jit
-def _add_btab(b, h, scale, out):
-    """out += scale * b.T @ h @ b for b (5, 8), h (5, 5), in plain loops (no BLAS call)."""
-    hb = np.zeros((5, 8))
+def _add_btab(b, mat, scale, out):
+    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
+    mat_b = np.zeros((5, 8))
     for i in range(5):
         for j in range(5):
-            hij = h[i, j]
-            if hij != 0.0:
+            mat_ij = mat[i, j]
+            if mat_ij != 0.0:
                 for c in range(8):
-                    hb[i, c] += hij * b[j, c]
+                    mat_b[i, c] += mat_ij * b[j, c]
     for i in range(5):
         for r in range(8):
             bir = b[i, r] * scale
             if bir != 0.0:
                 for c in range(8):
-                    out[r, c] += bir * hb[i, c]
+                    out[r, c] += bir * mat_b[i, c]
 
 
 @jit
@@ -357,7 +371,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
-        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
+        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
         if not (want_grad or want_hess):
@@ -366,23 +380,23 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         _bt_vector(b, dj, dj_x)
         if want_grad:
             for r in range(8):
-                grad[r] += w * (d[0] * ds_x[r] + d[1] * dj_x[r] + d[2] * dj0_x[r])
+                grad[r] += w * (dphi[0] * ds_x[r] + dphi[1] * dj_x[r] + dphi[2] * dj0_x[r])
         if want_hess:
-            weight_dphi_dj0 += w * d[2]
+            weight_dphi_dj0 += w * dphi[2]
             for i in range(5):
                 for j in range(5):
-                    htot[i, j] = d[0] * hs[i, j] + d[1] * hj[i, j]
+                    htot[i, j] = dphi[0] * hs[i, j] + dphi[1] * hj[i, j]
             _add_btab(b, htot, w, hess)
             for r in range(8):
                 v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
                 for c in range(8):
                     u0, u1, u2 = ds_x[c], dj_x[c], dj0_x[c]
                     hess[r, c] += w * (
-                        h[0, 1] * (v0 * u1 + v1 * u0)
-                        + h[0, 2] * (v0 * u2 + v2 * u0)
-                        + h[1, 1] * v1 * u1
-                        + h[1, 2] * (v1 * u2 + v2 * u1)
-                        + h[2, 2] * v2 * u2
+                        d2phi[0, 1] * (v0 * u1 + v1 * u0)
+                        + d2phi[0, 2] * (v0 * u2 + v2 * u0)
+                        + d2phi[1, 1] * v1 * u1
+                        + d2phi[1, 2] * (v1 * u2 + v2 * u1)
+                        + d2phi[2, 2] * v2 * u2
                     )
     if want_hess:
         if axisymmetric:

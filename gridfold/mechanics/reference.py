@@ -36,13 +36,13 @@ def deformation_gradients(op: HyperelasticOperator, positions: np.ndarray) -> np
 def growth_tensors(op: HyperelasticOperator) -> np.ndarray:
     """G = G_r e_r e_r + G_t e_t e_t (+ G_t e_phi e_phi axisymmetric), (n_cells, 3, 3), eq 4-5."""
     e_r, e_t = op.grid.radial_direction, op.grid.tangential_direction
-    g = np.zeros((op.grid.n_cells, 3, 3))
-    g[:, :2, :2] = (
+    growth_tensor = np.zeros((op.grid.n_cells, 3, 3))
+    growth_tensor[:, :2, :2] = (
         op.growth_r[:, None, None] * e_r[:, :, None] * e_r[:, None, :]
         + op.growth_t[:, None, None] * e_t[:, :, None] * e_t[:, None, :]
     )
-    g[:, 2, 2] = op.growth_t if op.grid.axisymmetric else 1.0
-    return g
+    growth_tensor[:, 2, 2] = op.growth_t if op.grid.axisymmetric else 1.0
+    return growth_tensor
 
 
 def reference_energy(op: HyperelasticOperator, positions: np.ndarray) -> float:
@@ -60,7 +60,7 @@ def reference_energy(op: HyperelasticOperator, positions: np.ndarray) -> float:
         fbar *= ratio[..., None, None] ** (1.0 / 3.0)
     else:
         fbar[..., :2, :2] *= np.sqrt(ratio)[..., None, None]
-    g = growth_tensors(op)
-    f_elastic = fbar @ np.linalg.inv(g)[:, None]
+    growth_tensor = growth_tensors(op)
+    f_elastic = fbar @ np.linalg.inv(growth_tensor)[:, None]
     w = neo_hookean_energy_density(f_elastic, op.shear_modulus[:, None], op.bulk_modulus[:, None])
-    return float(np.sum(op.geometry.weights * np.linalg.det(g)[:, None] * w))
+    return float(np.sum(op.geometry.weights * np.linalg.det(growth_tensor)[:, None] * w))

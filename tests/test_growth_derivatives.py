@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from helpers import random_state
 
-from gridfold.mechanics import growth_kernels, kernels
+from gridfold.mechanics import growth_derivatives, kernels
 
 KINDS = ["rectangle", "curved", "axisymmetric"]
 
@@ -52,11 +52,11 @@ def _stress(xe, c, growth):
 
 def _stress_derivatives(xe, c, want_dx=True):
     d_dx = np.full((2, 8), -7.0)
-    d_dg = np.empty((2, 2))
-    sigma = growth_kernels.cell_centre_stress_derivatives(
-        xe, c["cell_data"], *c["growth"], d_dx, d_dg, want_dx
+    d_dgrowth = np.empty((2, 2))
+    sigma = growth_derivatives.cell_centre_stress_derivatives(
+        xe, c["cell_data"], *c["growth"], d_dx, d_dgrowth, want_dx
     )
-    return np.array(sigma), d_dx, d_dg
+    return np.array(sigma), d_dx, d_dgrowth
 
 
 def _relative_error(approx, exact):
@@ -68,7 +68,7 @@ def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
     op, u = random_state(kind, rng)
     for _, xe, c in _cells(op, u):
         mixed = np.empty((8, 2))
-        energy = growth_kernels.cell_gradient_growth_derivative(
+        energy = growth_derivatives.cell_gradient_growth_derivative(
             xe, c["cell_data"], *c["growth"], mixed
         )
         assert energy == pytest.approx(_gradient(xe, c, c["growth"])[0], rel=1e-13)
@@ -85,7 +85,7 @@ def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
 def test_stress_derivatives_match_finite_differences(kind, rng):
     op, u = random_state(kind, rng)
     for _, xe, c in _cells(op, u):
-        sigma, d_dx, d_dg = _stress_derivatives(xe, c)
+        sigma, d_dx, d_dgrowth = _stress_derivatives(xe, c)
         np.testing.assert_allclose(sigma, _stress(xe, c, c["growth"]), rtol=1e-12)
         fd_x = np.empty((2, 8))
         for r in range(8):
@@ -102,7 +102,7 @@ def test_stress_derivatives_match_finite_differences(kind, rng):
             plus[k] += h
             minus[k] -= h
             fd_g = (_stress(xe, c, plus) - _stress(xe, c, minus)) / (2 * h)
-            assert _relative_error(fd_g, d_dg[:, k]) <= RTOL
+            assert _relative_error(fd_g, d_dgrowth[:, k]) <= RTOL
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -111,10 +111,10 @@ def test_stress_without_x_derivatives_is_the_same(kind, rng):
     last bit and leaves d_dx alone."""
     op, u = random_state(kind, rng)
     for _, xe, c in _cells(op, u):
-        sigma, _, d_dg = _stress_derivatives(xe, c)
+        sigma, _, d_dgrowth = _stress_derivatives(xe, c)
         sigma_g, d_dx_g, d_dg_g = _stress_derivatives(xe, c, want_dx=False)
         np.testing.assert_array_equal(sigma_g, sigma)
-        np.testing.assert_array_equal(d_dg_g, d_dg)
+        np.testing.assert_array_equal(d_dg_g, d_dgrowth)
         assert np.all(d_dx_g == -7.0)
 
 
@@ -134,6 +134,8 @@ def test_inverted_cell_gives_nan_derivatives(rng):
     xe = xe.copy()
     xe[2] = xe[0] - 0.05  # fold one corner through the cell
     mixed = np.empty((8, 2))
-    energy = growth_kernels.cell_gradient_growth_derivative(xe, c["cell_data"], *c["growth"], mixed)
+    energy = growth_derivatives.cell_gradient_growth_derivative(
+        xe, c["cell_data"], *c["growth"], mixed
+    )
     assert energy == np.inf
     assert np.all(np.isnan(mixed))

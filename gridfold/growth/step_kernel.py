@@ -1,14 +1,14 @@
 """Numba kernel of one backward-Euler growth step with local condensation (eq 10).
 
-For every growing (core) cell and given node positions x, the log growth g = log(G_r, G_t)
+For every growing (core) cell and given node positions x, the log growth L = log(G_r, G_t)
 at the end of the step solves the two local equations
 
-    h(g) = g - g_n - (dtau / Gamma_G) (sigma(x, G) / (4 mu_f) - sigma_bar_0) - dtau (S / G_r, 0)
+    r(L) = L - L_n - (dtau / Gamma_G) (sigma(x, G) / (4 mu_f) - sigma_bar_0) - dtau (S / G_r, 0)
 
 (S: the additive source of eqs 13/15), by a 2x2 Newton iteration, like the return map of
 plasticity. The equilibrium residual R(x) = dE/dx at G(x) then has the consistent tangent
 
-    dR/dx = d2E/dx2 + (d2E/dx dG) diag(G) (dh/dg)^-1 (dtau / (4 mu_f Gamma_G)) dsigma/dx,
+    dR/dx = d2E/dx2 + (d2E/dx dG) diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma_G)) dsigma/dx,
 
 cell by cell, with the pattern of the plain tangent (but unsymmetric). Cells that do not grow
 by stress (the cortex, or every cell of an elastic core) keep their prescribed G.
@@ -20,7 +20,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import jit, renamed
-from ..mechanics.growth_kernels import (
+from ..mechanics.growth_derivatives import (
     cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
 )
@@ -67,51 +67,58 @@ class GrowthStepData(NamedTuple):
 
 @jit
 def local_growth_update(
-    xe, cell_data, g_start, step, target_t, source_dtau, g, jac_inv, d_dx, want_dx
+    xe, cell_data, log_growth_start, step, target_t, source_dtau, log_growth, jac_inv, d_dx, want_dx
 ):
-    """Solve h(g) = 0 in place for one cell.
+    """Solve the local equations r(L) = 0 (module docstring) in place for one cell.
 
-    ``cell_data`` are the cell's inputs, ``g_start`` (2,) its log growth at tau_n, ``step``
+    ``cell_data`` are the cell's inputs, ``log_growth_start`` (2,) its L at tau_n, ``step``
     the :class:`GrowthStepData`, ``target_t`` and ``source_dtau`` the cell's sigma_bar_t0 and
-    integrated source. Fills ``jac_inv`` = (dh/dg)^-1 and, if ``want_dx`` (for the tangent),
+    integrated source. Fills ``jac_inv`` = (dr/dL)^-1 and, if ``want_dx`` (for the tangent),
     ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK, LOCAL_FAILURE,
     INVERTED)."""
-    d_dg = np.empty((2, 2))
-    h = np.empty(2)
+    d_dgrowth = np.empty((2, 2))
+    local_residual = np.empty(2)
     norm_old = np.inf
     dtau_gamma = step.dtau_gamma
     inv_4muf = step.inv_stress_scale
     target_r = step.target_radial
     for _ in range(LOCAL_MAX_ITERATIONS):
-        gr, gt = np.exp(g[0]), np.exp(g[1])
-        srr, stt = cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dg, False)
+        gr, gt = np.exp(log_growth[0]), np.exp(log_growth[1])
+        srr, stt = cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, False)
         if not np.isfinite(srr):
             return INVERTED
-        h[0] = g[0] - g_start[0] - dtau_gamma * (srr * inv_4muf - target_r) - source_dtau / gr
-        h[1] = g[1] - g_start[1] - dtau_gamma * (stt * inv_4muf - target_t)
-        # dh/dg: the stress depends on G = exp(g)
-        a00 = 1.0 - dtau_gamma * inv_4muf * d_dg[0, 0] * gr + source_dtau / gr
-        a01 = -dtau_gamma * inv_4muf * d_dg[0, 1] * gt
-        a10 = -dtau_gamma * inv_4muf * d_dg[1, 0] * gr
-        a11 = 1.0 - dtau_gamma * inv_4muf * d_dg[1, 1] * gt
+        local_residual[0] = (
+            log_growth[0]
+            - log_growth_start[0]
+            - dtau_gamma * (srr * inv_4muf - target_r)
+            - source_dtau / gr
+        )
+        local_residual[1] = (
+            log_growth[1] - log_growth_start[1] - dtau_gamma * (stt * inv_4muf - target_t)
+        )
+        # dr/dL: the stress depends on G = exp(log_growth)
+        a00 = 1.0 - dtau_gamma * inv_4muf * d_dgrowth[0, 0] * gr + source_dtau / gr
+        a01 = -dtau_gamma * inv_4muf * d_dgrowth[0, 1] * gt
+        a10 = -dtau_gamma * inv_4muf * d_dgrowth[1, 0] * gr
+        a11 = 1.0 - dtau_gamma * inv_4muf * d_dgrowth[1, 1] * gt
         det = a00 * a11 - a01 * a10
         jac_inv[0, 0] = a11 / det
         jac_inv[0, 1] = -a01 / det
         jac_inv[1, 0] = -a10 / det
         jac_inv[1, 1] = a00 / det
-        norm = max(abs(h[0]), abs(h[1]))
+        norm = max(abs(local_residual[0]), abs(local_residual[1]))
         if norm < LOCAL_TOLERANCE:
             if want_dx:  # dsigma/dx at the solution, once
-                cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dg, True)
+                cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, True)
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
             return LOCAL_FAILURE
         norm_old = norm
-        step0 = -(jac_inv[0, 0] * h[0] + jac_inv[0, 1] * h[1])
-        step1 = -(jac_inv[1, 0] * h[0] + jac_inv[1, 1] * h[1])
-        scale = min(1.0, 0.5 / max(abs(step0), abs(step1), 1e-300))  # |dlog G| <= 0.5
-        g[0] += scale * step0
-        g[1] += scale * step1
+        delta0 = -(jac_inv[0, 0] * local_residual[0] + jac_inv[0, 1] * local_residual[1])
+        delta1 = -(jac_inv[1, 0] * local_residual[0] + jac_inv[1, 1] * local_residual[1])
+        scale = min(1.0, 0.5 / max(abs(delta0), abs(delta1), 1e-300))  # |dlog G| <= 0.5
+        log_growth[0] += scale * delta0
+        log_growth[1] += scale * delta1
     return LOCAL_FAILURE
 
 
@@ -120,7 +127,7 @@ def _assemble_step(
     x,
     growth_r,
     growth_t,
-    g_local,
+    log_growth_local,
     grid_data,
     step,
     want_hess,
@@ -131,7 +138,8 @@ def _assemble_step(
     """Residual (and condensed tangent) of one implicit growth step over ``cells``.
 
     ``growth_r``/``growth_t`` hold the prescribed growth of non-growing cells and receive the
-    local solution of growing ones; ``g_local`` (n_cells, 2) is the local start and solution.
+    local solution of growing ones; ``log_growth_local`` (n_cells, 2) is the local start and
+    solution.
     ``step`` is the :class:`GrowthStepData`; ``residual`` and ``csr_values`` are added to.
     ``status[cell]`` receives the local status.
     """
@@ -159,7 +167,7 @@ def _assemble_step(
                 step,
                 tt,
                 src,
-                g_local[cell],
+                log_growth_local[cell],
                 jac_inv,
                 d_dx,
                 want_hess,
@@ -167,8 +175,8 @@ def _assemble_step(
             status[cell] = code
             if code != OK:
                 continue
-            growth_r[cell] = np.exp(g_local[cell, 0])
-            growth_t[cell] = np.exp(g_local[cell, 1])
+            growth_r[cell] = np.exp(log_growth_local[cell, 0])
+            growth_t[cell] = np.exp(log_growth_local[cell, 1])
         energy = cell_energy(
             xe, cell_data, growth_r[cell], growth_t[cell], True, want_hess, grad, hess
         )
@@ -178,7 +186,7 @@ def _assemble_step(
         if want_hess and growing[cell]:
             mixed = np.empty((8, 2))
             cell_gradient_growth_derivative(xe, cell_data, growth_r[cell], growth_t[cell], mixed)
-            # dG/dx = diag(G) (dh/dg)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
+            # dG/dx = diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
             dgdx = np.empty((2, 8))
             scale = step.dtau_gamma * step.inv_stress_scale
             for c in range(8):

@@ -1,8 +1,8 @@
 """Numba kernels of the growth derivatives needed by implicit stress-driven core growth (eq 10).
 
-Backward Euler on ``g = log G`` per core cell,
+Backward Euler on the log growth ``L = log G`` per core cell,
 
-    g_{n+1} = g_n + (dtau / Gamma_G) (sigma_bar(x, G_{n+1}) - sigma_bar_0),
+    L_{n+1} = L_n + (dtau / Gamma_G) (sigma_bar(x, G_{n+1}) - sigma_bar_0),
     sigma_bar = (sigma_rr, sigma_tt) / (4 mu_f)                      (eqs 8-10),
 
 is solved locally per cell for given positions ``x`` (2x2 Newton), and the global tangent is
@@ -45,10 +45,11 @@ def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
     Returns
     -------
     tuple
-        ``(m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e)``: ``m = G^-T G^-1`` (2, 2) in the x-y
-        basis and ``dm`` (2, 2, 2) its derivatives (last index: G_r, G_t); ``g33_inv2 = G_33^-2``
-        (1 in plane strain) and its derivatives (2,); ``g = det G`` and ``dg`` (2,); the
-        exponents ``p, a, e`` of :func:`~gridfold.mechanics.kernels.potential_derivatives`.
+        ``(m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e)``:
+        ``m = G^-T G^-1`` (2, 2) in the x-y basis and ``dm`` (2, 2, 2) its derivatives (last
+        index: G_r, G_t); ``g33_inv2 = G_33^-2`` (1 in plane strain) and its derivatives (2,);
+        ``det_growth = det G`` and its derivatives (2,); the exponents ``p, a, e`` of
+        :func:`~gridfold.mechanics.kernels.potential_derivatives`.
     """
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
@@ -71,31 +72,32 @@ def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
 
 
 @jit
-def potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
-    """Derivatives of ``d = (phi_s, phi_J, phi_J0)`` with respect to ``g = det G`` at fixed
+def potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
+    """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
+    (``det_growth``) at fixed
     ``(s, J, J0)``, for the potential of :func:`~gridfold.mechanics.kernels.potential_derivatives`
     (eq 3 in the variables of :mod:`gridfold.mechanics.kernels`).
 
-    With ``c = (mu/2) g^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ g^(5/3)``)::
+    With ``c = (mu/2) J_G^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ J_G^(5/3)``)::
 
-        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / g
-        phi_J  = -p t1 / J                                     -> (5/3) phi_J / g
-        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/g - 1)
-                                    -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / g - kappa J0/g^2
+        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / J_G
+        phi_J  = -p t1 / J                                     -> (5/3) phi_J / J_G
+        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/J_G - 1)
+                                -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / J_G - kappa J0/J_G^2
 
     Returns
     -------
     numpy.ndarray
-        ``d phi_{s, J, J0} / d g``, (3,).
+        ``d phi_{s, J, J0} / d J_G``, (3,).
     """
-    c = 0.5 * mu * g ** (5.0 / 3.0)
+    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
     t1 = c * s * jac0**a * jac ** (-p)
     out = np.empty(3)
-    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / g
-    out[1] = -(5.0 / 3.0) * p * t1 / (jac * g)
+    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / det_growth
+    out[1] = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
     out[2] = (5.0 / 3.0) * (
         a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
-    ) / g - kappa * jac0 / (g * g)
+    ) / det_growth - kappa * jac0 / (det_growth * det_growth)
     return out
 
 
@@ -124,20 +126,20 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
 
         grad = sum_q w_q (phi_s ds_x + phi_J dJ_x + phi_J0 dJ0_x),   ds_x = B_q^T ds/df,
 
-    with ``phi(s, J, J0; g)``, ``s = f^T M f (+ f_33^2 G_33^-2)``, ``M = G^-T G^-1`` (eq 4),
-    ``g = det G``. ``J``, ``J0``, ``B_q`` and ``w_q`` do not depend on G, so
+    with ``phi(s, J, J0; J_G)``, ``s = f^T M f (+ f_33^2 G_33^-2)``, ``M = G^-T G^-1`` (eq 4),
+    ``J_G = det G``. ``J``, ``J0``, ``B_q`` and ``w_q`` do not depend on G, so
 
         d grad / dG_c = sum_q w_q [ (dphi_s/dG_c) ds_x + phi_s d(ds_x)/dG_c
                                     + (dphi_J/dG_c) dJ_x + (dphi_J0/dG_c) dJ0_x ],
 
-        dphi_k/dG_c = (dphi_k/dg) dg/dG_c + phi_{k s} ds/dG_c      (phi_ss = 0).
+        dphi_k/dG_c = (dphi_k/dJ_G) dJ_G/dG_c + phi_{k s} ds/dG_c      (phi_ss = 0).
 
     ``s`` and ``ds/df`` are linear in ``(M, G_33^-2)``, so ``ds/dG_c`` and ``d(ds/df)/dG_c`` are
     the same expressions evaluated with ``(dM/dG_c, dG_33^-2/dG_c)``:
     ``dM/dG_r = -2 G_r^-3 e_r e_r^T``, ``dM/dG_t = -2 G_t^-3 e_t e_t^T``; axisymmetric
     ``G_33 = G_t`` so ``dG_33^-2/dG_t = -2 G_t^-3`` (zero in plane strain, where ``G_33 = 1``).
-    ``g = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
-    ``dphi/dg`` is :func:`potential_growth_derivatives`.
+    ``J_G = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
+    ``dphi/dJ_G`` is :func:`potential_growth_derivatives`.
     """
     axisymmetric = cell_data.axisymmetric
     mu = cell_data.shear_modulus
@@ -146,7 +148,7 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     dndx = cell_data.shape_gradients
     n_pts = cell_data.shape_values
     inv_radius = cell_data.inverse_radius
-    m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e = _growth_measures(
+    m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e = _growth_measures(
         growth_r,
         growth_t,
         cell_data.radial_direction,
@@ -187,8 +189,8 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
         if not jac > 0.0:
             out[:, :] = np.nan
             return np.inf
-        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
-        d_g = potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
+        dphi_ddet = potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
         _bt_vector(b, ds, ds_x)
@@ -201,18 +203,18 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
                 f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
             )
             _bt_vector(b, ds_c, ds_cx)
-            dphi_s = d_g[0] * dg[c]  # h[0, 0] = 0: phi is linear in s
-            dphi_j = d_g[1] * dg[c] + h[1, 0] * s_c
-            dphi_j0 = d_g[2] * dg[c] + h[2, 0] * s_c
+            dphi_s = dphi_ddet[0] * d_det_growth[c]  # d2phi[0, 0] = 0: phi is linear in s
+            dphi_j = dphi_ddet[1] * d_det_growth[c] + d2phi[1, 0] * s_c
+            dphi_j0 = dphi_ddet[2] * d_det_growth[c] + d2phi[2, 0] * s_c
             for r in range(8):
                 out[r, c] += w * (
-                    dphi_s * ds_x[r] + d[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
+                    dphi_s * ds_x[r] + dphi[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
                 )
     return energy
 
 
 @jit
-def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg, want_dx):
+def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dgrowth, want_dx):
     """``sigma_rr``, ``sigma_tt`` at the cell centre (eq 2) and their exact derivatives.
 
     The definition is that of :func:`~gridfold.mechanics.kernels.cell_stress`: with
@@ -236,8 +238,8 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         The cell's growth stretches.
     d_dx : numpy.ndarray
         (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)`` if ``want_dx``
-        (else left as it is: the local growth iterations need only ``d_dg``).
-    d_dg : numpy.ndarray
+        (else left as it is: the local growth iterations need only ``d_dgrowth``).
+    d_dgrowth : numpy.ndarray
         (2, 2), receives ``d(sigma_rr, sigma_tt) / d(G_r, G_t)``.
     want_dx : bool
         Compute ``d_dx`` too (8 of the 10 forward-mode directions).
@@ -285,7 +287,7 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
         if not (jbar > 0.0 and jc > 0.0):
             d_dx[:, :] = np.nan
-            d_dg[:, :] = np.nan
+            d_dgrowth[:, :] = np.nan
             return np.nan, np.nan
         alpha = (jbar / jc) ** (1.0 / 3.0)
         djc = np.empty(5)
@@ -313,7 +315,7 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
     jac = det2 * fe[2, 2]
     if not jac > 0.0:
         d_dx[:, :] = np.nan
-        d_dg[:, :] = np.nan
+        d_dgrowth[:, :] = np.nan
         return np.nan, np.nan
     bl = np.empty((3, 3))
     sig = np.empty((3, 3))
@@ -394,5 +396,5 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
             if v < 8:
                 d_dx[c, v] = deriv
             else:
-                d_dg[c, v - 8] = deriv
+                d_dgrowth[c, v - 8] = deriv
     return sigma[0], sigma[1]
