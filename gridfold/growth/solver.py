@@ -28,6 +28,71 @@ class GrowthStepError(RuntimeError):
     """The implicit stepper could not continue (the step it needs is below its minimum)."""
 
 
+@dataclass(frozen=True)
+class StepSizeLaw:
+    """Error control of the backward-Euler growth step: the error estimate of a step and the
+    size of the next one, apart from the stepping loop (as py-pde's adaptive solvers keep
+    theirs).
+
+    The local error of a step of size dtau is estimated as
+
+        error = dtau/2 * max |dL/dtau (end) - dL/dtau (start)|,   L = log G,
+
+    over the growing cells: the leading error term of backward Euler. A step is accepted if
+    ``error <= tolerance``; the next step is ``dtau * factor`` with
+    ``factor = clip(safety sqrt(tolerance / error), min_factor, max_factor)`` (the error is
+    second order in dtau), within ``[dt_min, dt_max]``. A step whose Newton solve fails is
+    cut by ``failure_factor``.
+
+    Parameters
+    ----------
+    tolerance : float
+        Largest accepted error estimate.
+    dt_min, dt_max : float
+        Bounds of the step.
+    safety, min_factor, max_factor, failure_factor : float
+        The controller's constants.
+    """
+
+    tolerance: float
+    dt_min: float
+    dt_max: float
+    safety: float = 0.9
+    min_factor: float = 0.2
+    max_factor: float = 2.0
+    failure_factor: float = 0.25
+
+    def error(
+        self, dtau: float, rate_start: np.ndarray, rate_end: np.ndarray, growing: np.ndarray
+    ) -> float:
+        """The error estimate of a step from the rates d L/dtau (n_cells, 2) at its start and
+        end; 0 when no cell grows."""
+        if not growing.any():
+            return 0.0
+        return 0.5 * dtau * float(np.max(np.abs(rate_end[growing] - rate_start[growing])))
+
+    def factor(self, error: float) -> float:
+        """The step-size factor for a step with this error estimate."""
+        ideal = self.safety * np.sqrt(self.tolerance / max(error, 1e-300))
+        return min(self.max_factor, max(self.min_factor, ideal))
+
+    def accepts(self, error: float) -> bool:
+        """Whether a step with this error estimate is accepted (a NaN estimate is)."""
+        return not error > self.tolerance
+
+    def after_failure(self, dtau: float) -> float:
+        """The step to retry with after a failed Newton solve (may be below dt_min)."""
+        return dtau * self.failure_factor
+
+    def after_acceptance(self, dtau: float, dtau_planned: float, factor: float) -> float:
+        """The next step after an accepted step ``dtau`` that was planned as
+        ``dtau_planned``: a step cut short (an interrupt, a breakpoint) may shrink the next
+        step but not grow it beyond the planned one."""
+        cut_short = dtau < dtau_planned * (1 - 1e-12)
+        grown = min(dtau_planned, dtau * factor) if cut_short else dtau * factor
+        return min(self.dt_max, max(grown, self.dt_min))
+
+
 class ImplicitGrowthSolver(SolverBase):
     """Backward Euler in log G with the core growth condensed into the equilibrium Newton.
 
@@ -37,11 +102,12 @@ class ImplicitGrowthSolver(SolverBase):
     the step is limited by accuracy, not by Gamma_G: after the fast initial relaxation
     (time scale Gamma_G) the growth follows the slow cortical loading and steps grow.
 
-    The local error of a step is estimated as dtau/2 * max |d log G/dtau (end) - (start)|
-    over the growing cells (the leading backward-Euler error term) of the stress-driven rate
-    (the additive sources are integrated exactly), against ``tolerance``;
-    the next step is dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``.
-    A step whose Newton solve fails is cut by 4. A step that would have to be cut below
+    The step size follows :class:`StepSizeLaw`: the local error of a step is estimated as
+    dtau/2 * max |d log G/dtau (end) - (start)| over the growing cells (the leading
+    backward-Euler error term) of the stress-driven rate (the additive sources are integrated
+    exactly), against ``tolerance``; the next step is
+    dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``. A step whose Newton
+    solve fails is cut by 4. A step that would have to be cut below
     ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
     elastic snap or a crease the rates diverge and no step size is accurate. Steps land on
     the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
@@ -86,11 +152,11 @@ class ImplicitGrowthSolver(SolverBase):
         resumed run takes the same steps as an uninterrupted one."""
         self._rate = (float(tau), np.asarray(rate, dtype=float))
 
-    def _equilibrium(self, problem, pde, h):
+    def _equilibrium(self, problem, pde, dtau):
         """Newton from the linear extrapolation of the last step, or, if that fails (the
         extrapolation of a step cut very short can invert cells), from the last state."""
         try:
-            return pde.newton.solve(problem, pde.u + h * pde.velocity)
+            return pde.newton.solve(problem, pde.u + dtau * pde.velocity)
         except ConvergenceError as first:
             if not np.any(pde.velocity):
                 raise
@@ -102,11 +168,22 @@ class ImplicitGrowthSolver(SolverBase):
             report.factorizations += first.report.factorizations
             return u_new, report
 
+    @staticmethod
+    def _stress_driven_rate(problem, log_growth, log_growth_new, dtau):
+        """d L/dtau over the step without the additive sources: those (eqs 13, 15) are
+        integrated exactly and switch off at breakpoints, where the rate jumps, so the error
+        is that of the stress-driven rate."""
+        rate = (log_growth_new - log_growth) / dtau
+        if problem.source_increment.size:
+            rate[:, 0] -= problem.source_increment / np.exp(log_growth_new[:, 0]) / dtau
+        return rate
+
     def make_stepper(self, state, dt=None):
         self._select_backend(state)
         pde = self.pde
         model = pde.model
         problem = ImplicitGrowthStep(pde.op, model, self.viscosity, self.viscous_length)
+        law = StepSizeLaw(self.tolerance, self.dt_min, self.dt_max)
         growing = model.growing
         breakpoints = np.array(model.breakpoints())
         # info["dt"] stays None: the Controller then fires trackers exactly on their times
@@ -124,79 +201,69 @@ class ImplicitGrowthSolver(SolverBase):
 
         def stepper(field, t_start, t_end):
             t = float(t_start)
-            g = np.log(field.data.reshape(2, n_cells).T.copy())
+            log_growth = np.log(field.data.reshape(2, n_cells).T.copy())
             if self._rate is not None and np.isclose(self._rate[0], t, rtol=0, atol=1e-14):
                 rate = self._rate[1]
             else:  # start of a run or a resume: the rate of eq 10 at the equilibrium of t
-                growth_r, growth_t = np.exp(g[:, 0]), np.exp(g[:, 1])
+                growth_r, growth_t = np.exp(log_growth[:, 0]), np.exp(log_growth[:, 1])
                 model.prescribed_growth(t, growth_r, growth_t)
                 pde.equilibrate(growth_r, growth_t)
                 self.info["equilibrium_solves"] += 1
                 rate = pde.log_growth_rate(growth_r, growth_t, t, include_sources=False)
             stop_reason = None
             while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
-                h_opt = self.info["dt_current"]
-                h = min(h_opt, t_end - t)
-                ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + h)]
+                dtau_planned = self.info["dt_current"]
+                dtau = min(dtau_planned, t_end - t)
+                ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + dtau)]
                 if ahead.size:
-                    h = ahead[0] - t
-                problem.prepare(g, t + h, h, pde.u)
+                    dtau = ahead[0] - t
+                problem.prepare(log_growth, t + dtau, dtau, pde.u)
                 self.info["equilibrium_solves"] += 1
                 try:
-                    u_new, report = self._equilibrium(problem, pde, h)
+                    u_new, report = self._equilibrium(problem, pde, dtau)
                 except ConvergenceError as err:
                     self.info["rejected"] += 1
                     self.info["newton_iterations"] += err.report.iterations
                     self.info["factorizations"] += err.report.factorizations
-                    self.info["dt_current"] = h / 4
-                    if h / 4 < self.dt_min:
+                    self.info["dt_current"] = law.after_failure(dtau)
+                    if self.info["dt_current"] < law.dt_min:
                         msg = (
-                            f"implicit growth step fell below dt_min={self.dt_min:g} at "
+                            f"implicit growth step fell below dt_min={law.dt_min:g} at "
                             f"tau={t:.6g}: {err}"
                         )
                         raise GrowthStepError(msg) from err
                     continue
                 self.info["newton_iterations"] += report.iterations
                 self.info["factorizations"] += report.factorizations
-                g_new = problem.log_growth.copy()
-                # the error is that of the stress-driven rate: the sources (eqs 13, 15) are
-                # integrated exactly and switch off at breakpoints, where the rate jumps
-                rate_new = (g_new - g) / h
-                if problem.source_increment.size:
-                    rate_new[:, 0] -= problem.source_increment / np.exp(g_new[:, 0]) / h
-                error = (
-                    0.5 * h * float(np.max(np.abs(rate_new[growing] - rate[growing])))
-                    if growing.any()
-                    else 0.0
-                )
-                factor = min(2.0, max(0.2, 0.9 * np.sqrt(self.tolerance / max(error, 1e-300))))
-                if error > self.tolerance:
+                log_growth_new = problem.log_growth.copy()
+                rate_new = self._stress_driven_rate(problem, log_growth, log_growth_new, dtau)
+                error = law.error(dtau, rate, rate_new, growing)
+                factor = law.factor(error)
+                if not law.accepts(error):
                     self.info["rejected"] += 1
-                    if h * factor < self.dt_min:
+                    if dtau * factor < law.dt_min:
                         # the rates blow up: an elastic snap or a crease, not a step problem
                         msg = (
-                            f"the step needed for tolerance {self.tolerance:g} fell below "
-                            f"dt_min={self.dt_min:g} at tau={t:.6g} (d log G/dtau is blowing "
+                            f"the step needed for tolerance {law.tolerance:g} fell below "
+                            f"dt_min={law.dt_min:g} at tau={t:.6g} (d log G/dtau is blowing "
                             "up: an elastic snap or a crease; solver.viscosity regularises it)"
                         )
                         raise GrowthStepError(msg)
-                    self.info["dt_current"] = h * factor
+                    self.info["dt_current"] = dtau * factor
                     continue
-                pde.velocity = (u_new - pde.u) / h
+                pde.velocity = (u_new - pde.u) / dtau
                 pde.u = u_new
-                g, rate, t = g_new, rate_new, t + h
-                self.last_accepted = (t, g, rate)
+                log_growth, rate, t = log_growth_new, rate_new, t + dtau
+                self.last_accepted = (t, log_growth, rate)
                 self.info["steps"] += 1
-                # a step cut short (interrupt, breakpoint) may shrink but not grow dt
-                grown = h * factor if h >= h_opt * (1 - 1e-12) else min(h_opt, h * factor)
-                self.info["dt_current"] = min(self.dt_max, max(grown, self.dt_min))
-                record = StepRecord(t, h, report.iterations, error)
+                self.info["dt_current"] = law.after_acceptance(dtau, dtau_planned, factor)
+                record = StepRecord(t, dtau, report.iterations, error)
                 for monitor in self.monitors:
                     reason = monitor(pde, record)
                     stop_reason = stop_reason or reason
             self._rate = (t, rate)
-            pde.op.set_growth(np.exp(g[:, 0]), np.exp(g[:, 1]))
-            field.data[...] = np.exp(g).T.reshape(shape)
+            pde.op.set_growth(np.exp(log_growth[:, 0]), np.exp(log_growth[:, 1]))
+            field.data[...] = np.exp(log_growth).T.reshape(shape)
             if stop_reason is not None:
                 raise FinishedSimulation(stop_reason)
             return t

@@ -1,0 +1,63 @@
+"""The step-size law of the implicit growth stepper (gridfold.growth.solver.StepSizeLaw)."""
+
+import numpy as np
+import pytest
+
+from gridfold.growth.solver import StepSizeLaw
+
+LAW = StepSizeLaw(tolerance=1e-3, dt_min=1e-6, dt_max=0.05)
+
+
+def test_error_is_half_the_step_times_the_largest_rate_change_of_growing_cells():
+    rate_start = np.array([[0.0, 1.0], [2.0, 0.0], [0.0, 0.0]])
+    rate_end = np.array([[0.5, 1.0], [2.0, -0.25], [100.0, 0.0]])
+    growing = np.array([True, True, False])  # the third cell's jump does not count
+    assert LAW.error(0.01, rate_start, rate_end, growing) == pytest.approx(0.5 * 0.01 * 0.5)
+    assert LAW.error(0.01, rate_start, rate_end, np.zeros(3, dtype=bool)) == 0.0
+
+
+def test_error_estimate_is_second_order_and_close_to_the_true_local_error():
+    """Backward Euler on dL/dtau = -k L from L = 1: the estimate dtau/2 |r_1 - r_0| falls as
+    dtau^2 (log-log slope 2 within 0.05) and is within 20 % of the true local error
+    |L_1 - exp(-k dtau)| for k dtau <= 0.04 (their ratio is 1 + O(k dtau))."""
+    k = 2.0
+    steps = np.array([2e-3, 4e-3, 8e-3, 1.6e-2])
+    growing = np.array([True])
+    estimates, true_errors = [], []
+    for dtau in steps:
+        log_growth_new = 1.0 / (1.0 + k * dtau)
+        rate_start = np.array([[-k * 1.0, 0.0]])
+        rate_end = np.array([[-k * log_growth_new, 0.0]])
+        estimates.append(LAW.error(dtau, rate_start, rate_end, growing))
+        true_errors.append(abs(log_growth_new - np.exp(-k * dtau)))
+    slope = np.polyfit(np.log(steps), np.log(estimates), 1)[0]
+    assert slope == pytest.approx(2.0, abs=0.05)
+    np.testing.assert_allclose(estimates, true_errors, rtol=0.2)
+
+
+def test_factor_is_the_clipped_square_root_law():
+    tol = LAW.tolerance
+    assert LAW.factor(tol) == pytest.approx(0.9)
+    assert LAW.factor(tol / 4) == pytest.approx(1.8)
+    assert LAW.factor(0.0) == LAW.max_factor
+    assert LAW.factor(1e-12) == LAW.max_factor
+    assert LAW.factor(100 * tol) == LAW.min_factor
+
+
+def test_acceptance():
+    assert LAW.accepts(LAW.tolerance)
+    assert not LAW.accepts(1.0001 * LAW.tolerance)
+    assert LAW.accepts(float("nan"))  # as before the split: only an error > tolerance rejects
+
+
+def test_next_step_after_acceptance_and_failure():
+    # a full step grows by the factor, at most to dt_max
+    assert LAW.after_acceptance(0.01, 0.01, 1.5) == pytest.approx(0.015)
+    assert LAW.after_acceptance(0.04, 0.04, 2.0) == LAW.dt_max
+    # a step cut short by an interrupt or a breakpoint may shrink the next one, not grow it
+    assert LAW.after_acceptance(0.002, 0.01, 2.0) == pytest.approx(0.004)
+    assert LAW.after_acceptance(0.008, 0.01, 2.0) == pytest.approx(0.01)
+    assert LAW.after_acceptance(0.008, 0.01, 0.5) == pytest.approx(0.004)
+    # never below dt_min
+    assert LAW.after_acceptance(1e-6, 1e-6, 0.2) == LAW.dt_min
+    assert LAW.after_failure(0.01) == pytest.approx(0.0025)
