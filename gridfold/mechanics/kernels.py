@@ -24,10 +24,11 @@ interior nodes for uniform p.
 
 With ``s = |F G^-1|^2`` over the stretched directions, ``e`` the passive part of ``I1``
 (``F_zz = G_zz = 1`` in plane strain, so ``e = 1``; ``e = 0`` axisymmetric, where the hoop
-stretch is active), ``g = det G``, ``p = 2/d`` and ``a = p - 2/3``, eq 3 becomes
+stretch is active), ``J_G = det G`` (``det_growth`` in the code), ``p = 2/d`` and
+``a = p - 2/3``, eq 3 becomes
 
-    phi(s, J, J0) = (mu/2) g^(5/3) (s J0^a J^-p + e J0^(-2/3)) - 3 g mu / 2
-                    + kappa/(2 g) (J0 - g)^2,
+    phi(s, J, J0) = (mu/2) J_G^(5/3) (s J0^a J^-p + e J0^(-2/3)) - 3 J_G mu / 2
+                    + kappa/(2 J_G) (J0 - J_G)^2,
 
 whose derivatives in (s, J, J0) are closed forms; the chain rule through the linear maps
 ``f_q = B_q x_e`` (f = F11, F12, F21, F22, F33) gives the cell's gradient and Hessian.
@@ -37,41 +38,60 @@ import numpy as np
 from numba import prange
 
 from .._jit import jit, renamed
+from .kernel_data import CellKernelData
 
 N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
 CENTRE = 4
 
 
 @jit
-def potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
+def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     """phi(s, J, J0) and its first and second derivatives (see module docstring).
 
     Returns
     -------
     tuple
-        (phi, d (3,), h (3, 3)) in the variable order (s, J, J0).
+        (phi, dphi (3,), d2phi (3, 3)) in the variable order (s, J, J0).
     """
-    c = 0.5 * mu * g ** (5.0 / 3.0)
+    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
     j0a = jac0**a
     jp = jac ** (-p)
     t1 = c * s * j0a * jp
-    phi = t1 + c * e * jac0 ** (-2.0 / 3.0) - 1.5 * g * mu + 0.5 * kappa / g * (jac0 - g) ** 2
-    d = np.empty(3)
-    h = np.zeros((3, 3))
-    d[0] = c * j0a * jp
-    d[1] = -p * t1 / jac
-    d[2] = a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0) + kappa / g * (jac0 - g)
-    h[0, 1] = h[1, 0] = -p * d[0] / jac
-    h[0, 2] = h[2, 0] = a * d[0] / jac0
-    h[1, 1] = p * (p + 1.0) * t1 / jac**2
-    h[1, 2] = h[2, 1] = -p * a * t1 / (jac * jac0)
-    h[2, 2] = a * (a - 1.0) * t1 / jac0**2 + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0) + kappa / g
-    return phi, d, h
+    phi = (
+        t1
+        + c * e * jac0 ** (-2.0 / 3.0)
+        - 1.5 * det_growth * mu
+        + 0.5 * kappa / det_growth * (jac0 - det_growth) ** 2
+    )
+    dphi = np.empty(3)
+    d2phi = np.zeros((3, 3))
+    dphi[0] = c * j0a * jp
+    dphi[1] = -p * t1 / jac
+    dphi[2] = (
+        a * t1 / jac0
+        - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
+        + kappa / det_growth * (jac0 - det_growth)
+    )
+    d2phi[0, 1] = d2phi[1, 0] = -p * dphi[0] / jac
+    d2phi[0, 2] = d2phi[2, 0] = a * dphi[0] / jac0
+    d2phi[1, 1] = p * (p + 1.0) * t1 / jac**2
+    d2phi[1, 2] = d2phi[2, 1] = -p * a * t1 / (jac * jac0)
+    d2phi[2, 2] = (
+        a * (a - 1.0) * t1 / jac0**2
+        + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0)
+        + kappa / det_growth
+    )
+    return phi, dphi, d2phi
 
 
 @jit
-def _point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
-    """Fill b (5, 8) with df/dx_e at one point and return f (5,)."""
+def point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
+    """Fill b (5, 8) with df/dx_e at one point of a cell and return f (5,).
+
+    ``f = (F11, F12, F21, F22, F33)`` is linear in the node positions ``xe`` (4, 2): the
+    in-plane gradient from the shape gradients ``dndx`` (4, 2) at the point, ``F33 = rho / P``
+    axisymmetric (shape values ``n_q`` (4,), ``inv_radius`` = 1/P), 1 in plane strain.
+    """
     f = np.zeros(5)
     b[:, :] = 0.0
     for node in range(4):
@@ -124,21 +144,21 @@ def _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
 
 
 @jit
-def _add_btab(b, h, scale, out):
-    """out += scale * b.T @ h @ b for b (5, 8), h (5, 5), in plain loops (no BLAS call)."""
-    hb = np.zeros((5, 8))
+def _add_btab(b, mat, scale, out):
+    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
+    mat_b = np.zeros((5, 8))
     for i in range(5):
         for j in range(5):
-            hij = h[i, j]
-            if hij != 0.0:
+            mat_ij = mat[i, j]
+            if mat_ij != 0.0:
                 for c in range(8):
-                    hb[i, c] += hij * b[j, c]
+                    mat_b[i, c] += mat_ij * b[j, c]
     for i in range(5):
         for r in range(8):
             bir = b[i, r] * scale
             if bir != 0.0:
                 for c in range(8):
-                    out[r, c] += bir * hb[i, c]
+                    out[r, c] += bir * mat_b[i, c]
 
 
 @jit
@@ -151,83 +171,170 @@ def _bt_vector(b, v, out):
         out[r] = acc
 
 
+@jit(inline="always")
+def cell_view(grid_data, cell):
+    """The :class:`~gridfold.mechanics.kernel_data.CellKernelData` of ``cell`` (views)."""
+    return CellKernelData(
+        grid_data.shape_gradients[cell],
+        grid_data.shape_values,
+        grid_data.weights[cell],
+        grid_data.inverse_radius[cell],
+        grid_data.radial_direction[cell],
+        grid_data.tangential_direction[cell],
+        grid_data.shear_modulus[cell],
+        grid_data.bulk_modulus[cell],
+        grid_data.axisymmetric,
+    )
+
+
 @jit
-def mean_dilatation(xe, dndx, n_pts, weights, inv_radius, axisymmetric, bq, hjq, djbar_x):
+def planar_tensor(c_r, c_t, e_r, e_t, out):
+    """``out`` (2, 2) = c_r e_r e_r^T + c_t e_t e_t^T in the x-y basis.
+
+    With ``(1/G_r, 1/G_t)`` this is G^-1 (eq 4), with ``(G_r^-2, G_t^-2)`` the metric
+    ``M = G^-T G^-1`` of the energy, with their derivatives in (G_r, G_t) their derivatives.
+    """
+    for k in range(2):
+        for n in range(2):
+            out[k, n] = c_r * e_r[k] * e_r[n] + c_t * e_t[k] * e_t[n]
+
+
+@jit
+def growth_constants(growth_r, growth_t, axisymmetric):
+    """The growth-dependent scalars of :func:`potential_derivatives`.
+
+    Returns
+    -------
+    tuple
+        ``(det_growth, g33_inv2, p, a, e)``: ``det G`` (``G_r G_t`` in plane strain,
+        ``G_r G_t^2`` axisymmetric), ``G_33^-2`` (1 in plane strain) and the exponents of the
+        module docstring.
+    """
+    if axisymmetric:
+        inv_gt = 1.0 / growth_t
+        return growth_r * growth_t * growth_t, inv_gt * inv_gt, 2.0 / 3.0, 0.0, 0.0
+    return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
+
+
+@jit
+def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
+    """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
+    ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
+    plane strain."""
+    fe[:, :] = 0.0
+    for i in range(2):
+        for k in range(2):
+            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+
+
+@jit
+def cauchy_stress(fe, mu, kappa, bl, sig):
+    """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
+
+    ``sigma = mu J*^(-5/3) (b - tr(b)/3 I) + kappa (J* - 1) I`` with ``b = F* F*^T``.
+    ``fe`` (3, 3) is F* (``J* > 0`` is the caller's to check); ``bl`` (3, 3) receives b and
+    ``sig`` (3, 3) sigma.
+
+    Returns
+    -------
+    tuple of float
+        ``(J*, iso, tr b)`` with ``iso = mu J*^(-5/3)``, for derivatives of sigma.
+    """
+    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
+    bl[:, :] = 0.0
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                bl[i, j] += fe[i, k] * fe[j, k]
+    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+    iso = mu * jac ** (-5.0 / 3.0)
+    vol = kappa * (jac - 1.0)
+    for i in range(3):
+        for j in range(3):
+            sig[i, j] = iso * bl[i, j]
+        sig[i, i] += vol - iso * i1 / 3.0
+    return jac, iso, i1
+
+
+@jit
+def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
     (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
     x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
     ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
 
-    Returns 0 if some ``J_q <= 0`` (an inverted cell).
+    Axisymmetric grids only. Returns 0 if some ``J_q <= 0`` (an inverted cell).
     """
     ds = np.empty(5)
     hs = np.empty((5, 5))
     dj = np.empty(5)
+    dj_x = np.empty(8)
     m = np.zeros((2, 2))  # J does not depend on the growth
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
+    weights = cell_data.weights
     total = weights[0] + weights[1] + weights[2] + weights[3]
     jbar = 0.0
     djbar_x[:] = 0.0
     for q in range(4):
-        f = _point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
-        _, jac = _invariant_derivatives(f, m, 1.0, axisymmetric, ds, hs, dj, hjq[q])
+        f = point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
+        _, jac = _invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
         if not jac > 0.0:
             return 0.0
         wq = weights[q] / total
         jbar += wq * jac
+        _bt_vector(bq[q], dj, dj_x)
         for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += bq[q, i, r] * dj[i]
-            djbar_x[r] += wq * acc
+            djbar_x[r] += wq * dj_x[r]
     return jbar
 
 
 @jit
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
-    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`."""
+    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
+    (``weights`` (4,): the cell's Gauss weights)."""
     total = weights[0] + weights[1] + weights[2] + weights[3]
     for q in range(4):
         _add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
 @jit
-def cell_energy(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    want_grad,
-    want_hess,
-    grad,
-    hess,
-):
+def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, hess):
     """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked.
 
-    Returns ``inf`` for an inverted cell (J <= 0 at a Gauss point or, in plane strain, at the
-    centre).
+    Parameters
+    ----------
+    xe : numpy.ndarray
+        Current node positions of the cell, (4, 2).
+    cell_data : CellKernelData
+        The cell's inputs (:func:`cell_view`).
+    growth_r, growth_t : float
+        The cell's growth stretches G_r, G_t (eq 4).
+    want_grad, want_hess : bool
+        Fill ``grad`` (8,) and ``hess`` (8, 8), node-major ``x0, y0, x1, ...``.
+
+    Returns
+    -------
+    float
+        The energy; ``inf`` for an inverted cell (J <= 0 at a Gauss point or, in plane
+        strain, at the centre).
     """
+    axisymmetric = cell_data.axisymmetric
+    e_r = cell_data.radial_direction
+    e_t = cell_data.tangential_direction
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
+    weights = cell_data.weights
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
-    m = np.empty((2, 2))
-    for k in range(2):
-        for n in range(2):
-            m[k, n] = inv_gr**2 * e_r[k] * e_r[n] + inv_gt**2 * e_t[k] * e_t[n]
-    if axisymmetric:
-        g = growth_r * growth_t * growth_t
-        g33_inv2 = inv_gt * inv_gt
-        p, a, e = 2.0 / 3.0, 0.0, 0.0
-    else:
-        g = growth_r * growth_t
-        g33_inv2 = 1.0
-        p, a, e = 1.0, 1.0 / 3.0, 1.0
+    m = np.empty((2, 2))  # the metric G^-T G^-1
+    planar_tensor(inv_gr**2, inv_gt**2, e_r, e_t, m)
+    det_growth, g33_inv2, p, a, e = growth_constants(growth_r, growth_t, axisymmetric)
 
     b = np.empty((5, 8))
     ds = np.empty(5)
@@ -244,9 +351,9 @@ def cell_energy(
     bq = np.empty((4, 5, 8))
     hjq = np.empty((4, 5, 5))
     if axisymmetric:
-        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
-        f0 = _point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        f0 = point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
         _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
         _bt_vector(b0, dj, dj0_x)
     if not jac0 > 0.0:
@@ -260,11 +367,11 @@ def cell_energy(
     htot = np.empty((5, 5))
     weight_dphi_dj0 = 0.0
     for q in range(4):
-        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
-        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
         if not (want_grad or want_hess):
@@ -273,23 +380,23 @@ def cell_energy(
         _bt_vector(b, dj, dj_x)
         if want_grad:
             for r in range(8):
-                grad[r] += w * (d[0] * ds_x[r] + d[1] * dj_x[r] + d[2] * dj0_x[r])
+                grad[r] += w * (dphi[0] * ds_x[r] + dphi[1] * dj_x[r] + dphi[2] * dj0_x[r])
         if want_hess:
-            weight_dphi_dj0 += w * d[2]
+            weight_dphi_dj0 += w * dphi[2]
             for i in range(5):
                 for j in range(5):
-                    htot[i, j] = d[0] * hs[i, j] + d[1] * hj[i, j]
+                    htot[i, j] = dphi[0] * hs[i, j] + dphi[1] * hj[i, j]
             _add_btab(b, htot, w, hess)
             for r in range(8):
                 v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
                 for c in range(8):
                     u0, u1, u2 = ds_x[c], dj_x[c], dj0_x[c]
                     hess[r, c] += w * (
-                        h[0, 1] * (v0 * u1 + v1 * u0)
-                        + h[0, 2] * (v0 * u2 + v2 * u0)
-                        + h[1, 1] * v1 * u1
-                        + h[1, 2] * (v1 * u2 + v2 * u1)
-                        + h[2, 2] * v2 * u2
+                        d2phi[0, 1] * (v0 * u1 + v1 * u0)
+                        + d2phi[0, 2] * (v0 * u2 + v2 * u0)
+                        + d2phi[1, 1] * v1 * u1
+                        + d2phi[1, 2] * (v1 * u2 + v2 * u1)
+                        + d2phi[2, 2] * v2 * u2
                     )
     if want_hess:
         if axisymmetric:
@@ -310,45 +417,34 @@ def gather_cell(x, connectivity, cell):
 
 
 @jit
-def scatter_cell(cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data):
+def scatter_cell(
+    cell, connectivity, free_index, csr_positions, grad, hess, want_hess, residual, csr_values
+):
     """Add a cell's gradient (8,) to the residual and, if asked, its (8, 8) matrix into the
-    CSR data at the precomputed positions; prescribed dofs are skipped."""
+    CSR values at the precomputed positions; prescribed dofs are skipped (the arrays are
+    those of :class:`~gridfold.mechanics.kernel_data.GridKernelData`)."""
     for r in range(8):
-        dof = dof_map[2 * connectivity[cell, r // 2] + r % 2]
+        dof = free_index[2 * connectivity[cell, r // 2] + r % 2]
         if dof >= 0:
             residual[dof] += grad[r]
     if want_hess:
         for r in range(8):
             for c in range(8):
-                pos = csr_pos[cell, r, c]
+                pos = csr_positions[cell, r, c]
                 if pos >= 0:
-                    data[pos] += hess[r, c]
+                    csr_values[pos] += hess[r, c]
 
 
-def _assemble(
-    cells,
-    x,
-    connectivity,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    dof_map,
-    csr_pos,
-    want_grad,
-    want_hess,
-    residual,
-    data,
-):
+def _assemble(cells, x, growth_r, growth_t, grid_data, want_grad, want_hess, residual, csr_values):
     """Add the energy, residual and tangent of ``cells`` (cells of one colour when parallel:
-    no two share a node, so the scatter has no race)."""
+    no two share a node, so the scatter has no race).
+
+    ``x`` (n_nodes, 2) are the node positions, ``growth_r``/``growth_t`` (n_cells,) the growth
+    stretches; ``residual`` (n_free,) and ``csr_values`` (nnz,) are added to.
+    """
+    connectivity = grid_data.connectivity
+    free_index = grid_data.free_index
+    csr_positions = grid_data.csr_positions
     energy = 0.0
     for idx in prange(cells.shape[0]):
         cell = cells[idx]
@@ -357,17 +453,9 @@ def _assemble(
         hess = np.empty((8, 8))
         energy += cell_energy(
             xe,
-            dndx[cell],
-            n_pts,
-            weights[cell],
-            inv_radius[cell],
+            cell_view(grid_data, cell),
             growth_r[cell],
             growth_t[cell],
-            e_r[cell],
-            e_t[cell],
-            mu[cell],
-            kappa[cell],
-            axisymmetric,
             want_grad,
             want_hess,
             grad,
@@ -375,7 +463,15 @@ def _assemble(
         )
         if want_grad:
             scatter_cell(
-                cell, connectivity, dof_map, csr_pos, grad, hess, want_hess, residual, data
+                cell,
+                connectivity,
+                free_index,
+                csr_positions,
+                grad,
+                hess,
+                want_hess,
+                residual,
+                csr_values,
             )
     return energy
 
@@ -385,94 +481,70 @@ assemble_parallel = jit(renamed(_assemble, "assemble_parallel"), parallel=True)
 
 
 @jit
-def cell_stress(
-    x,
-    connectivity,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    out,
-):
-    """Cauchy stress (eq 2) at each cell centre and its normal/shear parts along the material
-    directions carried by the deformation.
+def centre_stress(xe, cell_data, growth_r, growth_t, out):
+    """Cauchy stress (eq 2) at the centre of one cell and its normal/shear parts along the
+    material directions carried by the deformation.
 
     The stress is that of the F-bar deformation at the centre: ``Fbar = F`` in plane strain,
     ``Fbar = (Jbar/J)^(1/3) F`` axisymmetric (:func:`mean_dilatation`), so the volumetric
-    stress is that of the energy's ``J_0``. ``dndx`` (n_cells, 5, 4, 2), ``n_pts`` (5, 4),
-    ``weights`` (n_cells, 4) and ``inv_radius`` (n_cells, 5) are those of
-    :class:`~gridfold.mechanics.geometry.CellGeometry`.
+    stress is that of the energy's ``J_0``.
 
-    ``out`` (n_cells, 7) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in
-    plane strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
+    ``out`` (7,) receives sigma_xx, sigma_yy, sigma_xy, sigma_zz (out-of-plane in plane
+    strain, hoop when axisymmetric), sigma_rr = n_r.sigma.n_r, sigma_tt = n_t.sigma.n_t
     and sigma_rt = n_r.sigma.n_t with n_r = F e_r/|F e_r|, n_t = F e_t/|F e_t|.
     """
+    axisymmetric = cell_data.axisymmetric
     b = np.empty((5, 8))
-    xe = np.empty((4, 2))
-    bq = np.empty((4, 5, 8))
-    hjq = np.empty((4, 5, 5))
-    djx = np.empty(8)
+    f = point_operator(
+        b,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        axisymmetric,
+    )
+    fbar = 1.0
+    if axisymmetric:
+        bq = np.empty((4, 5, 8))
+        hjq = np.empty((4, 5, 5))
+        djx = np.empty(8)
+        jbar = mean_dilatation(xe, cell_data, bq, hjq, djx)
+        fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
+    er = cell_data.radial_direction
+    et = cell_data.tangential_direction
+    inv_gt = 1.0 / growth_t
+    ginv = np.empty((2, 2))
+    planar_tensor(1.0 / growth_r, inv_gt, er, et, ginv)
+    fe = np.empty((3, 3))
+    elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
+    if axisymmetric:
+        for i in range(3):
+            for k in range(3):
+                fe[i, k] *= fbar
+    bl = np.empty((3, 3))
+    sig = np.empty((3, 3))
+    cauchy_stress(fe, cell_data.shear_modulus, cell_data.bulk_modulus, bl, sig)
+    nr0 = f[0] * er[0] + f[1] * er[1]
+    nr1 = f[2] * er[0] + f[3] * er[1]
+    nt0 = f[0] * et[0] + f[1] * et[1]
+    nt1 = f[2] * et[0] + f[3] * et[1]
+    lr = np.sqrt(nr0 * nr0 + nr1 * nr1)
+    lt = np.sqrt(nt0 * nt0 + nt1 * nt1)
+    nr0, nr1, nt0, nt1 = nr0 / lr, nr1 / lr, nt0 / lt, nt1 / lt
+    out[0] = sig[0, 0]
+    out[1] = sig[1, 1]
+    out[2] = sig[0, 1]
+    out[3] = sig[2, 2]
+    out[4] = sig[0, 0] * nr0 * nr0 + 2 * sig[0, 1] * nr0 * nr1 + sig[1, 1] * nr1 * nr1
+    out[5] = sig[0, 0] * nt0 * nt0 + 2 * sig[0, 1] * nt0 * nt1 + sig[1, 1] * nt1 * nt1
+    out[6] = sig[0, 0] * nr0 * nt0 + sig[0, 1] * (nr0 * nt1 + nr1 * nt0) + sig[1, 1] * nr1 * nt1
+
+
+@jit
+def cell_stress(x, growth_r, growth_t, grid_data, out):
+    """:func:`centre_stress` of every cell: ``out`` (n_cells, 7) from the node positions
+    ``x`` (n_nodes, 2) and the growth stretches ``growth_r``, ``growth_t`` (n_cells,)."""
+    connectivity = grid_data.connectivity
     for cell in range(connectivity.shape[0]):
-        for node in range(4):
-            xe[node, 0] = x[connectivity[cell, node], 0]
-            xe[node, 1] = x[connectivity[cell, node], 1]
-        f = _point_operator(
-            b, xe, dndx[cell, CENTRE], n_pts[CENTRE], inv_radius[cell, CENTRE], axisymmetric
-        )
-        fbar = 1.0
-        if axisymmetric:
-            jbar = mean_dilatation(
-                xe, dndx[cell], n_pts, weights[cell], inv_radius[cell], True, bq, hjq, djx
-            )
-            fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
-        er = e_r[cell]
-        et = e_t[cell]
-        # G^-1 in the x-y basis
-        ginv = np.empty((2, 2))
-        for k in range(2):
-            for n in range(2):
-                ginv[k, n] = er[k] * er[n] / growth_r[cell] + et[k] * et[n] / growth_t[cell]
-        fe = np.zeros((3, 3))
-        for i in range(2):
-            for k in range(2):
-                fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-        fe[2, 2] = f[4] / growth_t[cell] if axisymmetric else 1.0
-        if axisymmetric:
-            for i in range(3):
-                for k in range(3):
-                    fe[i, k] *= fbar
-        jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
-        bl = np.zeros((3, 3))  # left Cauchy-Green tensor F* F*^T
-        for i in range(3):
-            for j in range(3):
-                for k in range(3):
-                    bl[i, j] += fe[i, k] * fe[j, k]
-        i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-        iso = mu[cell] * jac ** (-5.0 / 3.0)
-        vol = kappa[cell] * (jac - 1.0)
-        sig = iso * bl
-        for i in range(3):
-            sig[i, i] += vol - iso * i1 / 3.0
-        nr0 = f[0] * er[0] + f[1] * er[1]
-        nr1 = f[2] * er[0] + f[3] * er[1]
-        nt0 = f[0] * et[0] + f[1] * et[1]
-        nt1 = f[2] * et[0] + f[3] * et[1]
-        lr = np.sqrt(nr0 * nr0 + nr1 * nr1)
-        lt = np.sqrt(nt0 * nt0 + nt1 * nt1)
-        nr0, nr1, nt0, nt1 = nr0 / lr, nr1 / lr, nt0 / lt, nt1 / lt
-        out[cell, 0] = sig[0, 0]
-        out[cell, 1] = sig[1, 1]
-        out[cell, 2] = sig[0, 1]
-        out[cell, 3] = sig[2, 2]
-        out[cell, 4] = sig[0, 0] * nr0 * nr0 + 2 * sig[0, 1] * nr0 * nr1 + sig[1, 1] * nr1 * nr1
-        out[cell, 5] = sig[0, 0] * nt0 * nt0 + 2 * sig[0, 1] * nt0 * nt1 + sig[1, 1] * nt1 * nt1
-        out[cell, 6] = (
-            sig[0, 0] * nr0 * nt0 + sig[0, 1] * (nr0 * nt1 + nr1 * nt0) + sig[1, 1] * nr1 * nt1
-        )
+        xe = gather_cell(x, connectivity, cell)
+        centre_stress(xe, cell_view(grid_data, cell), growth_r[cell], growth_t[cell], out[cell])

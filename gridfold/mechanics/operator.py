@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -11,6 +12,7 @@ from ..grids import MaterialGrid
 from . import kernels
 from .boundary import Dirichlet, DofMap
 from .geometry import CellGeometry
+from .kernel_data import GridKernelData, build_kernel_data
 from .material import Material
 from .ordering import dof_ordering
 from .sparsity import CsrPattern
@@ -32,6 +34,32 @@ def cell_colours(connectivity: np.ndarray, n_nodes: int) -> list[np.ndarray]:
         for n in nodes:
             node_colours[n].add(c)
     return [np.flatnonzero(colour == c) for c in range(colour.max() + 1)]
+
+
+@dataclass(eq=False)
+class TangentAssembly:
+    """Where the kernels add the tangent, and which cells one kernel call assembles.
+
+    Another evaluation on the same grid (the implicit growth step) adds into the same
+    buffer, so :meth:`HyperelasticOperator.tangent_matrix` returns whichever was assembled
+    last.
+
+    Attributes
+    ----------
+    values : numpy.ndarray
+        The CSR values of the tangent on the operator's fixed pattern, (nnz,).
+    cell_sets : list of numpy.ndarray
+        The cells of each kernel call: all cells in one set for the serial kernel; for the
+        parallel one the colours of :func:`cell_colours` (no two cells of a set share a
+        node, so the threads' scatter has no race).
+    """
+
+    values: np.ndarray
+    cell_sets: list[np.ndarray]
+
+    def zero(self) -> None:
+        """Zero the tangent values before an assembly."""
+        self.values[:] = 0.0
 
 
 class HyperelasticOperator:
@@ -70,6 +98,14 @@ class HyperelasticOperator:
         self.dofs = DofMap.from_conditions(grid, self.conditions)
         self.pattern = CsrPattern.build(grid.connectivity, self.dofs.free_index)
         self.shear_modulus, self.bulk_modulus = material.cell_moduli(grid)
+        self.kernel_data: GridKernelData = build_kernel_data(
+            grid,
+            self.geometry,
+            self.shear_modulus,
+            self.bulk_modulus,
+            self.dofs.free_index,
+            self.pattern.cell_positions,
+        )
         self.growth_r = np.ones(grid.n_cells)
         self.growth_t = np.ones(grid.n_cells)
         self.external_force = (
@@ -78,9 +114,14 @@ class HyperelasticOperator:
             else np.asarray(external_force, dtype=float).reshape(-1, 2)
         )
         self.parallel = parallel
-        self._cells = [np.arange(grid.n_cells)]
-        self._colours = cell_colours(grid.connectivity, grid.n_nodes) if parallel else None
-        self._data = np.zeros(self.pattern.nnz)
+        self.assembly = TangentAssembly(
+            values=np.zeros(self.pattern.nnz),
+            cell_sets=(
+                cell_colours(grid.connectivity, grid.n_nodes)
+                if parallel
+                else [np.arange(grid.n_cells)]
+            ),
+        )
         self._indices32 = self.pattern.indices.astype(np.int32)
         self._indptr32 = self.pattern.indptr.astype(np.int32)
         self._x_full = self.reference_positions()
@@ -140,33 +181,19 @@ class HyperelasticOperator:
         x = self.positions(u)
         residual = np.zeros(self.n_free) if want_grad else np.zeros(0)
         if want_hess:
-            self._data[:] = 0.0
-        geo = self.geometry
+            self.assembly.zero()
         args = (
             x,
-            self.grid.connectivity,
-            geo.shape_gradients,
-            geo.shape_values,
-            geo.weights,
-            geo.inverse_radius,
             self.growth_r,
             self.growth_t,
-            self.grid.radial_direction,
-            self.grid.tangential_direction,
-            self.shear_modulus,
-            self.bulk_modulus,
-            self.grid.axisymmetric,
-            self.dofs.free_index,
-            self.pattern.cell_positions,
+            self.kernel_data,
             want_grad,
             want_hess,
             residual,
-            self._data,
+            self.assembly.values,
         )
-        if self.parallel:
-            energy = sum(kernels.assemble_parallel(c, *args) for c in self._colours)
-        else:
-            energy = kernels.assemble_serial(self._cells[0], *args)
+        assemble = kernels.assemble_parallel if self.parallel else kernels.assemble_serial
+        energy = sum(assemble(cells, *args) for cells in self.assembly.cell_sets)
         if self.external_force is not None:
             displacement = x - self.grid.node_positions
             energy -= float(np.sum(self.external_force * displacement))
@@ -201,29 +228,15 @@ class HyperelasticOperator:
         """The last assembled tangent as a CSR matrix sharing the pattern's arrays."""
         n = self.n_free
         return sp.csr_matrix(
-            (self._data, self._indices32, self._indptr32), shape=(n, n), copy=False
+            (self.assembly.values, self._indices32, self._indptr32), shape=(n, n), copy=False
         )
 
     # post-processing -----------------------------------------------------------------------
     def stress(self, positions: np.ndarray) -> dict[str, np.ndarray]:
         """Cauchy stress per cell centre (eq 2), see :func:`kernels.cell_stress`."""
         out = np.empty((self.grid.n_cells, 7))
-        geo = self.geometry
         kernels.cell_stress(
-            np.ascontiguousarray(positions),
-            self.grid.connectivity,
-            geo.shape_gradients,
-            geo.shape_values,
-            geo.weights,
-            geo.inverse_radius,
-            self.growth_r,
-            self.growth_t,
-            self.grid.radial_direction,
-            self.grid.tangential_direction,
-            self.shear_modulus,
-            self.bulk_modulus,
-            self.grid.axisymmetric,
-            out,
+            np.ascontiguousarray(positions), self.growth_r, self.growth_t, self.kernel_data, out
         )
         names = ("xx", "yy", "xy", "zz", "rr", "tt", "rt")
         return {name: out[:, k] for k, name in enumerate(names)}

@@ -1,8 +1,8 @@
 """Numba kernels of the growth derivatives needed by implicit stress-driven core growth (eq 10).
 
-Backward Euler on ``g = log G`` per core cell,
+Backward Euler on the log growth ``L = log G`` per core cell,
 
-    g_{n+1} = g_n + (dtau / Gamma_G) (sigma_bar(x, G_{n+1}) - sigma_bar_0),
+    L_{n+1} = L_n + (dtau / Gamma_G) (sigma_bar(x, G_{n+1}) - sigma_bar_0),
     sigma_bar = (sigma_rr, sigma_tt) / (4 mu_f)                      (eqs 8-10),
 
 is solved locally per cell for given positions ``x`` (2x2 Newton), and the global tangent is
@@ -26,9 +26,14 @@ import numpy as np
 from .._jit import jit
 from .kernels import (
     CENTRE,
+    _bt_vector,
     _invariant_derivatives,
-    _point_operator,
+    cauchy_stress,
+    elastic_deformation,
+    growth_constants,
     mean_dilatation,
+    planar_tensor,
+    point_operator,
     potential_derivatives,
 )
 
@@ -40,92 +45,72 @@ def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
     Returns
     -------
     tuple
-        ``(m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e)``: ``m = G^-T G^-1`` (2, 2) in the x-y
-        basis and ``dm`` (2, 2, 2) its derivatives (last index: G_r, G_t); ``g33_inv2 = G_33^-2``
-        (1 in plane strain) and its derivatives (2,); ``g = det G`` and ``dg`` (2,); the
-        exponents ``p, a, e`` of :func:`~gridfold.mechanics.kernels.potential_derivatives`.
+        ``(m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e)``:
+        ``m = G^-T G^-1`` (2, 2) in the x-y basis and ``dm`` (2, 2, 2) its derivatives (last
+        index: G_r, G_t); ``g33_inv2 = G_33^-2`` (1 in plane strain) and its derivatives (2,);
+        ``det_growth = det G`` and its derivatives (2,); the exponents ``p, a, e`` of
+        :func:`~gridfold.mechanics.kernels.potential_derivatives`.
     """
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     m = np.empty((2, 2))
+    planar_tensor(inv_gr**2, inv_gt**2, e_r, e_t, m)
     dm = np.empty((2, 2, 2))
-    for k in range(2):
-        for n in range(2):
-            rr = e_r[k] * e_r[n]
-            tt = e_t[k] * e_t[n]
-            m[k, n] = inv_gr**2 * rr + inv_gt**2 * tt
-            dm[k, n, 0] = -2.0 * inv_gr**3 * rr
-            dm[k, n, 1] = -2.0 * inv_gt**3 * tt
+    planar_tensor(-2.0 * inv_gr**3, 0.0, e_r, e_t, dm[:, :, 0])
+    planar_tensor(0.0, -2.0 * inv_gt**3, e_r, e_t, dm[:, :, 1])
+    det_growth, g33_inv2, p, a, e = growth_constants(growth_r, growth_t, axisymmetric)
     dg33_inv2 = np.zeros(2)
-    dg = np.empty(2)
+    d_det_growth = np.empty(2)
     if axisymmetric:
-        g = growth_r * growth_t * growth_t
-        dg[0] = growth_t * growth_t
-        dg[1] = 2.0 * growth_r * growth_t
-        g33_inv2 = inv_gt * inv_gt
+        d_det_growth[0] = growth_t * growth_t
+        d_det_growth[1] = 2.0 * growth_r * growth_t
         dg33_inv2[1] = -2.0 * inv_gt**3
-        p, a, e = 2.0 / 3.0, 0.0, 0.0
     else:
-        g = growth_r * growth_t
-        dg[0] = growth_t
-        dg[1] = growth_r
-        g33_inv2 = 1.0
-        p, a, e = 1.0, 1.0 / 3.0, 1.0
-    return m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e
+        d_det_growth[0] = growth_t
+        d_det_growth[1] = growth_r
+    return m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e
 
 
 @jit
-def potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e):
-    """Derivatives of ``d = (phi_s, phi_J, phi_J0)`` with respect to ``g = det G`` at fixed
+def potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
+    """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
+    (``det_growth``) at fixed
     ``(s, J, J0)``, for the potential of :func:`~gridfold.mechanics.kernels.potential_derivatives`
     (eq 3 in the variables of :mod:`gridfold.mechanics.kernels`).
 
-    With ``c = (mu/2) g^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ g^(5/3)``)::
+    With ``c = (mu/2) J_G^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ J_G^(5/3)``)::
 
-        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / g
-        phi_J  = -p t1 / J                                     -> (5/3) phi_J / g
-        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/g - 1)
-                                    -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / g - kappa J0/g^2
+        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / J_G
+        phi_J  = -p t1 / J                                     -> (5/3) phi_J / J_G
+        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/J_G - 1)
+                                -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / J_G - kappa J0/J_G^2
 
     Returns
     -------
     numpy.ndarray
-        ``d phi_{s, J, J0} / d g``, (3,).
+        ``d phi_{s, J, J0} / d J_G``, (3,).
     """
-    c = 0.5 * mu * g ** (5.0 / 3.0)
+    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
     t1 = c * s * jac0**a * jac ** (-p)
     out = np.empty(3)
-    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / g
-    out[1] = -(5.0 / 3.0) * p * t1 / (jac * g)
+    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / det_growth
+    out[1] = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
     out[2] = (5.0 / 3.0) * (
         a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
-    ) / g - kappa * jac0 / (g * g)
+    ) / det_growth - kappa * jac0 / (det_growth * det_growth)
     return out
 
 
 @jit
-def cell_gradient_growth_derivative(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    out,
-):
+def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     """Mixed second derivative ``d2E_cell / dx dG`` of the discrete cell energy (eqs 1-5).
 
     Parameters
     ----------
-    xe, dndx, n_pts, weights, inv_radius, growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
-        As for :func:`~gridfold.mechanics.kernels.cell_energy` (one cell: ``xe`` (4, 2),
-        ``dndx`` (5, 4, 2), ``n_pts`` (5, 4), ``weights`` (4,), ``inv_radius`` (5,)).
+    xe, cell_data, growth_r, growth_t
+        As for :func:`~gridfold.mechanics.kernels.cell_energy`: the cell's node positions
+        (4, 2), its :class:`~gridfold.mechanics.kernel_data.CellKernelData` and its growth
+        stretches.
     out : numpy.ndarray
         (8, 2), receives ``d grad_r / d G_c`` with ``grad`` the (8,) energy gradient of
         ``cell_energy`` (node-major ``x0, y0, x1, ...``) and ``c = 0`` for G_r, ``1`` for G_t.
@@ -141,23 +126,34 @@ def cell_gradient_growth_derivative(
 
         grad = sum_q w_q (phi_s ds_x + phi_J dJ_x + phi_J0 dJ0_x),   ds_x = B_q^T ds/df,
 
-    with ``phi(s, J, J0; g)``, ``s = f^T M f (+ f_33^2 G_33^-2)``, ``M = G^-T G^-1`` (eq 4),
-    ``g = det G``. ``J``, ``J0``, ``B_q`` and ``w_q`` do not depend on G, so
+    with ``phi(s, J, J0; J_G)``, ``s = f^T M f (+ f_33^2 G_33^-2)``, ``M = G^-T G^-1`` (eq 4),
+    ``J_G = det G``. ``J``, ``J0``, ``B_q`` and ``w_q`` do not depend on G, so
 
         d grad / dG_c = sum_q w_q [ (dphi_s/dG_c) ds_x + phi_s d(ds_x)/dG_c
                                     + (dphi_J/dG_c) dJ_x + (dphi_J0/dG_c) dJ0_x ],
 
-        dphi_k/dG_c = (dphi_k/dg) dg/dG_c + phi_{k s} ds/dG_c      (phi_ss = 0).
+        dphi_k/dG_c = (dphi_k/dJ_G) dJ_G/dG_c + phi_{k s} ds/dG_c      (phi_ss = 0).
 
     ``s`` and ``ds/df`` are linear in ``(M, G_33^-2)``, so ``ds/dG_c`` and ``d(ds/df)/dG_c`` are
     the same expressions evaluated with ``(dM/dG_c, dG_33^-2/dG_c)``:
     ``dM/dG_r = -2 G_r^-3 e_r e_r^T``, ``dM/dG_t = -2 G_t^-3 e_t e_t^T``; axisymmetric
     ``G_33 = G_t`` so ``dG_33^-2/dG_t = -2 G_t^-3`` (zero in plane strain, where ``G_33 = 1``).
-    ``g = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
-    ``dphi/dg`` is :func:`potential_growth_derivatives`.
+    ``J_G = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
+    ``dphi/dJ_G`` is :func:`potential_growth_derivatives`.
     """
-    m, dm, g33_inv2, dg33_inv2, g, dg, p, a, e = _growth_measures(
-        growth_r, growth_t, e_r, e_t, axisymmetric
+    axisymmetric = cell_data.axisymmetric
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
+    weights = cell_data.weights
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
+    m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e = _growth_measures(
+        growth_r,
+        growth_t,
+        cell_data.radial_direction,
+        cell_data.tangential_direction,
+        axisymmetric,
     )
     b = np.empty((5, 8))
     ds = np.empty(5)
@@ -177,38 +173,28 @@ def cell_gradient_growth_derivative(
     if axisymmetric:  # the mean dilatation (kernels.mean_dilatation)
         bq = np.empty((4, 5, 8))
         hjq = np.empty((4, 5, 5))
-        jac0 = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dj0_x)
+        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
-        f0 = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
+        f0 = point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
         _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
-        for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += b[i, r] * dj[i]
-            dj0_x[r] = acc
+        _bt_vector(b, dj, dj0_x)
     if not jac0 > 0.0:
         out[:, :] = np.nan
         return np.inf
 
     energy = 0.0
     for q in range(4):
-        f = _point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
+        f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             out[:, :] = np.nan
             return np.inf
-        phi, d, h = potential_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
-        d_g = potential_growth_derivatives(s, jac, jac0, mu, kappa, g, p, a, e)
+        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
+        dphi_ddet = potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
-        for r in range(8):
-            acc_s = 0.0
-            acc_j = 0.0
-            for i in range(5):
-                acc_s += b[i, r] * ds[i]
-                acc_j += b[i, r] * dj[i]
-            ds_x[r] = acc_s
-            dj_x[r] = acc_j
+        _bt_vector(b, ds, ds_x)
+        _bt_vector(b, dj, dj_x)
         for c in range(2):
             for k in range(2):
                 for n in range(2):
@@ -216,39 +202,19 @@ def cell_gradient_growth_derivative(
             s_c, _ = _invariant_derivatives(
                 f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
             )
-            for r in range(8):
-                acc = 0.0
-                for i in range(5):
-                    acc += b[i, r] * ds_c[i]
-                ds_cx[r] = acc
-            dphi_s = d_g[0] * dg[c]  # h[0, 0] = 0: phi is linear in s
-            dphi_j = d_g[1] * dg[c] + h[1, 0] * s_c
-            dphi_j0 = d_g[2] * dg[c] + h[2, 0] * s_c
+            _bt_vector(b, ds_c, ds_cx)
+            dphi_s = dphi_ddet[0] * d_det_growth[c]  # d2phi[0, 0] = 0: phi is linear in s
+            dphi_j = dphi_ddet[1] * d_det_growth[c] + d2phi[1, 0] * s_c
+            dphi_j0 = dphi_ddet[2] * d_det_growth[c] + d2phi[2, 0] * s_c
             for r in range(8):
                 out[r, c] += w * (
-                    dphi_s * ds_x[r] + d[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
+                    dphi_s * ds_x[r] + dphi[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
                 )
     return energy
 
 
 @jit
-def cell_centre_stress_derivatives(
-    xe,
-    dndx,
-    n_pts,
-    weights,
-    inv_radius,
-    growth_r,
-    growth_t,
-    e_r,
-    e_t,
-    mu,
-    kappa,
-    axisymmetric,
-    d_dx,
-    d_dg,
-    want_dx,
-):
+def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dgrowth, want_dx):
     """``sigma_rr``, ``sigma_tt`` at the cell centre (eq 2) and their exact derivatives.
 
     The definition is that of :func:`~gridfold.mechanics.kernels.cell_stress`: with
@@ -262,18 +228,18 @@ def cell_centre_stress_derivatives(
     ----------
     xe : numpy.ndarray
         Node positions of the cell, (4, 2).
-    dndx, n_pts, weights, inv_radius : numpy.ndarray
-        The cell's data of :class:`CellGeometry`: shape gradients (5, 4, 2), shape values
-        (5, 4), Gauss weights (4,) and 1/P (5,). The stress is taken at the centre (point
+    cell_data : CellKernelData
+        The cell's inputs (:func:`~gridfold.mechanics.kernels.cell_view`). The stress is
+        taken at its centre (point
         :data:`~gridfold.mechanics.kernels.CENTRE`); axisymmetric of ``Fbar = (Jbar/J)^(1/3) F``
         with the mean dilatation Jbar of the Gauss points (``F*`` below is then
         ``Fbar G^-1``, and ``dF*`` gains ``dalpha F G^-1``, ``alpha = (Jbar/J)^(1/3)``).
-    growth_r, growth_t, e_r, e_t, mu, kappa, axisymmetric
-        Growth stretches, material directions (2,), moduli of the cell and the grid kind.
+    growth_r, growth_t : float
+        The cell's growth stretches.
     d_dx : numpy.ndarray
         (2, 8), receives ``d(sigma_rr, sigma_tt) / d(x0, y0, x1, ..., y3)`` if ``want_dx``
-        (else left as it is: the local growth iterations need only ``d_dg``).
-    d_dg : numpy.ndarray
+        (else left as it is: the local growth iterations need only ``d_dgrowth``).
+    d_dgrowth : numpy.ndarray
         (2, 2), receives ``d(sigma_rr, sigma_tt) / d(G_r, G_t)``.
     want_dx : bool
         Compute ``d_dx`` too (8 of the 10 forward-mode directions).
@@ -297,19 +263,31 @@ def cell_centre_stress_derivatives(
 
     where ``dm = dF e_r`` is zero along the growth directions.
     """
+    axisymmetric = cell_data.axisymmetric
+    e_r = cell_data.radial_direction
+    e_t = cell_data.tangential_direction
+    mu = cell_data.shear_modulus
+    kappa = cell_data.bulk_modulus
     b = np.empty((5, 8))
-    f = _point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], axisymmetric)
+    f = point_operator(
+        b,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        axisymmetric,
+    )
     # F-bar scaling alpha = (Jbar/J)^(1/3) axisymmetric (1 in plane strain) and dalpha/dx
     alpha = 1.0
     dalpha_x = np.zeros(8)
     if axisymmetric:
         bq = np.empty((4, 5, 8))
         hjq = np.empty((4, 5, 5))
-        jbar = mean_dilatation(xe, dndx, n_pts, weights, inv_radius, True, bq, hjq, dalpha_x)
+        jbar = mean_dilatation(xe, cell_data, bq, hjq, dalpha_x)
         jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
         if not (jbar > 0.0 and jc > 0.0):
             d_dx[:, :] = np.nan
-            d_dg[:, :] = np.nan
+            d_dgrowth[:, :] = np.nan
             return np.nan, np.nan
         alpha = (jbar / jc) ** (1.0 / 3.0)
         djc = np.empty(5)
@@ -318,26 +296,16 @@ def cell_centre_stress_derivatives(
         djc[2] = -f[1] * f[4]
         djc[3] = f[0] * f[4]
         djc[4] = f[0] * f[3] - f[1] * f[2]
+        djc_x = np.empty(8)
+        _bt_vector(b, djc, djc_x)
         for r in range(8):
-            acc = 0.0
-            for i in range(5):
-                acc += b[i, r] * djc[i]
-            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - acc / jc)
+            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - djc_x[r] / jc)
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
     ginv = np.empty((2, 2))
-    rr = np.empty((2, 2))
-    tt = np.empty((2, 2))
-    for k in range(2):
-        for n in range(2):
-            rr[k, n] = e_r[k] * e_r[n]
-            tt[k, n] = e_t[k] * e_t[n]
-            ginv[k, n] = rr[k, n] * inv_gr + tt[k, n] * inv_gt
-    fe = np.zeros((3, 3))
-    for i in range(2):
-        for k in range(2):
-            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+    planar_tensor(inv_gr, inv_gt, e_r, e_t, ginv)
+    fe = np.empty((3, 3))
+    elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
     fe_u = fe.copy()  # F G^-1 before the F-bar scaling
     if axisymmetric:
         for i in range(3):
@@ -347,21 +315,11 @@ def cell_centre_stress_derivatives(
     jac = det2 * fe[2, 2]
     if not jac > 0.0:
         d_dx[:, :] = np.nan
-        d_dg[:, :] = np.nan
+        d_dgrowth[:, :] = np.nan
         return np.nan, np.nan
-    bl = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                bl[i, j] += fe[i, k] * fe[j, k]
-    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-    iso = mu * jac ** (-5.0 / 3.0)
-    vol = kappa * (jac - 1.0)
-    sig = np.empty((2, 2))
-    for i in range(2):
-        for j in range(2):
-            sig[i, j] = iso * bl[i, j]
-        sig[i, i] += vol - iso * i1 / 3.0
+    bl = np.empty((3, 3))
+    sig = np.empty((3, 3))
+    _, iso, i1 = cauchy_stress(fe, mu, kappa, bl, sig)
     # unnormalised directions m = F e (columns: r, t)
     mv = np.empty((2, 2))
     for i in range(2):
@@ -389,9 +347,7 @@ def cell_centre_stress_derivatives(
         vt = 1.0 if v == 9 else 0.0
         for i in range(5):
             df[i] = b[i, v] if v < 8 else 0.0
-        for k in range(2):
-            for n in range(2):
-                dginv[k, n] = -vr * inv_gr * inv_gr * rr[k, n] - vt * inv_gt * inv_gt * tt[k, n]
+        planar_tensor(-vr * inv_gr * inv_gr, -vt * inv_gt * inv_gt, e_r, e_t, dginv)
         for i in range(2):
             for k in range(2):
                 dfe[i, k] = (
@@ -440,5 +396,5 @@ def cell_centre_stress_derivatives(
             if v < 8:
                 d_dx[c, v] = deriv
             else:
-                d_dg[c, v - 8] = deriv
+                d_dgrowth[c, v - 8] = deriv
     return sigma[0], sigma[1]

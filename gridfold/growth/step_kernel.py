@@ -1,0 +1,214 @@
+"""Numba kernel of one backward-Euler growth step with local condensation (eq 10).
+
+For every growing (core) cell and given node positions x, the log growth L = log(G_r, G_t)
+at the end of the step solves the two local equations
+
+    r(L) = L - L_n - (dtau / Gamma_G) (sigma(x, G) / (4 mu_f) - sigma_bar_0) - dtau (S / G_r, 0)
+
+(S: the additive source of eqs 13/15), by a 2x2 Newton iteration, like the return map of
+plasticity. The equilibrium residual R(x) = dE/dx at G(x) then has the consistent tangent
+
+    dR/dx = d2E/dx2 + (d2E/dx dG) diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma_G)) dsigma/dx,
+
+cell by cell, with the pattern of the plain tangent (but unsymmetric). Cells that do not grow
+by stress (the cortex, or every cell of an elastic core) keep their prescribed G.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import prange
+
+from .._jit import jit, renamed
+from ..mechanics.growth_derivatives import (
+    cell_centre_stress_derivatives,
+    cell_gradient_growth_derivative,
+)
+from ..mechanics.kernels import cell_energy, cell_view, gather_cell, scatter_cell
+
+LOCAL_TOLERANCE = 1e-12
+LOCAL_MAX_ITERATIONS = 40
+
+OK = 0
+LOCAL_FAILURE = 1
+INVERTED = 2
+
+
+class GrowthStepData(NamedTuple):
+    """The inputs of one implicit growth step that are constant during its Newton solve.
+
+    Attributes
+    ----------
+    growing : numpy.ndarray
+        Which cells grow by stress (eq 10), (n_cells,) bool.
+    log_growth_start : numpy.ndarray
+        log(G_r, G_t) of every cell at tau_n, (n_cells, 2).
+    dtau_gamma : float
+        dtau / Gamma_G.
+    inv_stress_scale : float
+        1 / (4 mu_f): sigma_bar = sigma / (4 mu_f) (eq 8).
+    target_radial, target_tangential : float
+        The law's target stresses sigma_bar_r0, sigma_bar_t0 (eq 10).
+    target_tangential_cells : numpy.ndarray
+        Per-cell sigma_bar_t0 at tau_n+1 (eq 14), (n_cells,), or empty when no effect sets it.
+    source_increment : numpy.ndarray
+        The additive source S of eqs 13/15 integrated over the step, (n_cells,), or empty.
+    """
+
+    growing: np.ndarray
+    log_growth_start: np.ndarray
+    dtau_gamma: float
+    inv_stress_scale: float
+    target_radial: float
+    target_tangential: float
+    target_tangential_cells: np.ndarray
+    source_increment: np.ndarray
+
+
+@jit
+def local_growth_update(
+    xe, cell_data, log_growth_start, step, target_t, source_dtau, log_growth, jac_inv, d_dx, want_dx
+):
+    """Solve the local equations r(L) = 0 (module docstring) in place for one cell.
+
+    ``cell_data`` are the cell's inputs, ``log_growth_start`` (2,) its L at tau_n, ``step``
+    the :class:`GrowthStepData`, ``target_t`` and ``source_dtau`` the cell's sigma_bar_t0 and
+    integrated source. Fills ``jac_inv`` = (dr/dL)^-1 and, if ``want_dx`` (for the tangent),
+    ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK, LOCAL_FAILURE,
+    INVERTED)."""
+    d_dgrowth = np.empty((2, 2))
+    local_residual = np.empty(2)
+    norm_old = np.inf
+    dtau_gamma = step.dtau_gamma
+    inv_4muf = step.inv_stress_scale
+    target_r = step.target_radial
+    for _ in range(LOCAL_MAX_ITERATIONS):
+        gr, gt = np.exp(log_growth[0]), np.exp(log_growth[1])
+        srr, stt = cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, False)
+        if not np.isfinite(srr):
+            return INVERTED
+        local_residual[0] = (
+            log_growth[0]
+            - log_growth_start[0]
+            - dtau_gamma * (srr * inv_4muf - target_r)
+            - source_dtau / gr
+        )
+        local_residual[1] = (
+            log_growth[1] - log_growth_start[1] - dtau_gamma * (stt * inv_4muf - target_t)
+        )
+        # dr/dL: the stress depends on G = exp(log_growth)
+        a00 = 1.0 - dtau_gamma * inv_4muf * d_dgrowth[0, 0] * gr + source_dtau / gr
+        a01 = -dtau_gamma * inv_4muf * d_dgrowth[0, 1] * gt
+        a10 = -dtau_gamma * inv_4muf * d_dgrowth[1, 0] * gr
+        a11 = 1.0 - dtau_gamma * inv_4muf * d_dgrowth[1, 1] * gt
+        det = a00 * a11 - a01 * a10
+        jac_inv[0, 0] = a11 / det
+        jac_inv[0, 1] = -a01 / det
+        jac_inv[1, 0] = -a10 / det
+        jac_inv[1, 1] = a00 / det
+        norm = max(abs(local_residual[0]), abs(local_residual[1]))
+        if norm < LOCAL_TOLERANCE:
+            if want_dx:  # dsigma/dx at the solution, once
+                cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, True)
+            return OK
+        if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
+            return LOCAL_FAILURE
+        norm_old = norm
+        delta0 = -(jac_inv[0, 0] * local_residual[0] + jac_inv[0, 1] * local_residual[1])
+        delta1 = -(jac_inv[1, 0] * local_residual[0] + jac_inv[1, 1] * local_residual[1])
+        scale = min(1.0, 0.5 / max(abs(delta0), abs(delta1), 1e-300))  # |dlog G| <= 0.5
+        log_growth[0] += scale * delta0
+        log_growth[1] += scale * delta1
+    return LOCAL_FAILURE
+
+
+def _assemble_step(
+    cells,
+    x,
+    growth_r,
+    growth_t,
+    log_growth_local,
+    grid_data,
+    step,
+    want_hess,
+    residual,
+    csr_values,
+    status,
+):
+    """Residual (and condensed tangent) of one implicit growth step over ``cells``.
+
+    ``growth_r``/``growth_t`` hold the prescribed growth of non-growing cells and receive the
+    local solution of growing ones; ``log_growth_local`` (n_cells, 2) is the local start and
+    solution.
+    ``step`` is the :class:`GrowthStepData`; ``residual`` and ``csr_values`` are added to.
+    ``status[cell]`` receives the local status.
+    """
+    has_target_field = step.target_tangential_cells.shape[0] > 0
+    has_source = step.source_increment.shape[0] > 0
+    growing = step.growing
+    connectivity = grid_data.connectivity
+    free_index = grid_data.free_index
+    csr_positions = grid_data.csr_positions
+    for idx in prange(cells.shape[0]):
+        cell = cells[idx]
+        xe = gather_cell(x, connectivity, cell)
+        cell_data = cell_view(grid_data, cell)
+        grad = np.empty(8)
+        hess = np.empty((8, 8))
+        jac_inv = np.empty((2, 2))
+        d_dx = np.empty((2, 8))
+        if growing[cell]:
+            tt = step.target_tangential_cells[cell] if has_target_field else step.target_tangential
+            src = step.source_increment[cell] if has_source else 0.0
+            code = local_growth_update(
+                xe,
+                cell_data,
+                step.log_growth_start[cell],
+                step,
+                tt,
+                src,
+                log_growth_local[cell],
+                jac_inv,
+                d_dx,
+                want_hess,
+            )
+            status[cell] = code
+            if code != OK:
+                continue
+            growth_r[cell] = np.exp(log_growth_local[cell, 0])
+            growth_t[cell] = np.exp(log_growth_local[cell, 1])
+        energy = cell_energy(
+            xe, cell_data, growth_r[cell], growth_t[cell], True, want_hess, grad, hess
+        )
+        if not np.isfinite(energy):
+            status[cell] = INVERTED
+            continue
+        if want_hess and growing[cell]:
+            mixed = np.empty((8, 2))
+            cell_gradient_growth_derivative(xe, cell_data, growth_r[cell], growth_t[cell], mixed)
+            # dG/dx = diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
+            dgdx = np.empty((2, 8))
+            scale = step.dtau_gamma * step.inv_stress_scale
+            for c in range(8):
+                v0 = scale * (jac_inv[0, 0] * d_dx[0, c] + jac_inv[0, 1] * d_dx[1, c])
+                v1 = scale * (jac_inv[1, 0] * d_dx[0, c] + jac_inv[1, 1] * d_dx[1, c])
+                dgdx[0, c] = growth_r[cell] * v0
+                dgdx[1, c] = growth_t[cell] * v1
+            for r in range(8):
+                for c in range(8):
+                    hess[r, c] += mixed[r, 0] * dgdx[0, c] + mixed[r, 1] * dgdx[1, c]
+        scatter_cell(
+            cell,
+            connectivity,
+            free_index,
+            csr_positions,
+            grad,
+            hess,
+            want_hess,
+            residual,
+            csr_values,
+        )
+
+
+assemble_step_serial = jit(renamed(_assemble_step, "assemble_step_serial"))
+assemble_step_parallel = jit(renamed(_assemble_step, "assemble_step_parallel"), parallel=True)
