@@ -73,3 +73,75 @@ def surface_length(grid: MaterialGrid, positions: np.ndarray) -> float:
         surface = positions[grid.surface_nodes]
         length += float(np.linalg.norm(surface[0] - surface[-1]))
     return length
+
+
+def self_intersections(points: np.ndarray, closed: bool = False) -> np.ndarray:
+    """Pairs (i, j), i < j, of non-adjacent segments of a polyline that cross or touch.
+
+    Segment i joins ``points[i]`` and ``points[i + 1]`` (and, if ``closed``, the last
+    point and the first). Two segments intersect when each one's end points lie on opposite
+    sides of the other's line (a proper crossing), or an end point of one lies on the other
+    (touching). All pairs are tested (O(n^2), in blocks): a check, not a broad phase.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        Vertices of the polyline in order, (n, 2).
+    closed : bool
+        Whether the last vertex joins the first.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_intersections, 2) segment indices; empty when the polyline is simple.
+    """
+    points = np.asarray(points, dtype=float)
+    start = points if closed else points[:-1]
+    end = np.roll(points, -1, axis=0) if closed else points[1:]
+    n = len(start)
+    found = []
+    block = 512
+    j = np.arange(n)
+    for i0 in range(0, n, block):
+        i = np.arange(i0, min(n, i0 + block))
+        a, b = start[i][:, None], end[i][:, None]
+        c, d = start[None], end[None]
+        o1, o2 = _orientation(a, b, c), _orientation(a, b, d)
+        o3, o4 = _orientation(c, d, a), _orientation(c, d, b)
+        crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+        touching = (
+            ((o1 == 0) & _on_segment(a, b, c))
+            | ((o2 == 0) & _on_segment(a, b, d))
+            | ((o3 == 0) & _on_segment(c, d, a))
+            | ((o4 == 0) & _on_segment(c, d, b))
+        )
+        gap = j[None] - i[:, None]
+        adjacent = (gap <= 1) | (closed & (gap == n - 1))  # itself, neighbours, and i > j
+        hit = (crossing | touching) & ~adjacent
+        rows, cols = np.nonzero(hit)
+        found.append(np.stack([i[rows], j[cols]], axis=1))
+    return np.concatenate(found) if found else np.zeros((0, 2), dtype=np.int64)
+
+
+def surface_self_intersections(grid: MaterialGrid, positions: np.ndarray) -> np.ndarray:
+    """:func:`self_intersections` of the deformed outer surface of ``grid`` (closed on a
+    periodic grid)."""
+    return self_intersections(positions[grid.surface_nodes], closed=grid.periodic)
+
+
+def _orientation(p, q, r):
+    """Sign of the turn p -> q -> r (+1 left, -1 right, 0 collinear)."""
+    cross = (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (
+        r[..., 0] - p[..., 0]
+    )
+    return np.sign(cross)
+
+
+def _on_segment(p, q, r):
+    """Whether r (collinear with p, q) lies within the bounding box of segment p q."""
+    return (
+        (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0])
+        & (r[..., 0] <= np.maximum(p[..., 0], q[..., 0]))
+        & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1])
+        & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
+    )

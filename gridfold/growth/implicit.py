@@ -86,6 +86,10 @@ class ImplicitGrowthStep:
     def fill_reducing_ordering(self) -> np.ndarray:
         return self.op.fill_reducing_ordering
 
+    def max_step_fraction(self, u: np.ndarray, step: np.ndarray) -> float:
+        """Collision-free fraction of ``step`` (see :class:`HyperelasticOperator`)."""
+        return self.op.max_step_fraction(u, step)
+
     def prepare(
         self,
         log_growth_start: np.ndarray,
@@ -157,6 +161,8 @@ class ImplicitGrowthStep:
                 kernels.assemble_step_parallel(cells, *args)
         else:
             kernels.assemble_step_serial(self._cells, *args)
+        if op.contact is not None:  # self-contact of the surface: its gradient and Hessian
+            op.contact.evaluate(x, residual, want_hess)
         if np.any(self.status != kernels.OK):
             residual[:] = np.nan  # an inverted cell or a failed local update: cut the step
         if self.viscosity:

@@ -87,10 +87,15 @@ class ImplicitGrowthSolver(SolverBase):
         self._rate = (float(tau), np.asarray(rate, dtype=float))
 
     def _equilibrium(self, problem, pde, h):
-        """Newton from the linear extrapolation of the last step, or, if that fails (the
-        extrapolation of a step cut very short can invert cells), from the last state."""
+        """Newton from the linear extrapolation of the last step (cut to 0.9 of its
+        collision-free fraction with self-contact), or, if that fails (the extrapolation of a
+        step cut very short can invert cells), from the last state."""
+        predictor = h * pde.velocity
+        fraction = problem.max_step_fraction(pde.u, predictor) if np.any(predictor) else 1.0
+        if fraction < 1.0:  # self-contact: the extrapolation must not cross the surface
+            predictor *= 0.9 * fraction
         try:
-            return pde.newton.solve(problem, pde.u + h * pde.velocity)
+            return pde.newton.solve(problem, pde.u + predictor)
         except ConvergenceError as first:
             if not np.any(pde.velocity):
                 raise

@@ -77,11 +77,12 @@ class SuperLUSolver(LinearSolver):
         self.pivot_threshold = pivot_threshold
         self._lu = None
         self._perm = None
-        self._pattern = None  # (ordering, nnz, indptr, indices, gather) of P A P^T
+        # (ordering, (indptr, indices) of A, indptr, indices, gather) of P A P^T
+        self._pattern = None
 
     def _permuted_pattern(self, matrix, ordering):
         cached = self._pattern
-        if cached is not None and cached[0] is ordering and cached[1] == matrix.nnz:
+        if cached is not None and cached[0] is ordering and _same_pattern(cached[1], matrix):
             return cached[2:]
         # number the stored entries 1..nnz, permute, read the numbers back
         numbered = sp.csr_matrix(
@@ -91,7 +92,8 @@ class SuperLUSolver(LinearSolver):
         permuted = numbered[ordering][:, ordering].tocsr()
         permuted.sort_indices()
         gather = permuted.data.astype(np.int64) - 1
-        self._pattern = (ordering, matrix.nnz, permuted.indptr, permuted.indices, gather)
+        source = (matrix.indptr.copy(), matrix.indices.copy())
+        self._pattern = (ordering, source, permuted.indptr, permuted.indices, gather)
         return self._pattern[2:]
 
     def factorize(self, matrix, symmetric=True, ordering=None):
@@ -116,6 +118,18 @@ class SuperLUSolver(LinearSolver):
         x = np.empty_like(rhs)
         x[self._perm] = self._lu.solve(rhs[self._perm], trans=self._trans)
         return x
+
+
+def _same_pattern(source, matrix) -> bool:
+    """Whether ``matrix`` has the sparsity pattern ``source = (indptr, indices)`` (the
+    grid's fixed pattern shares its arrays, so the common case is an identity check)."""
+    indptr, indices = source
+    return (
+        indptr.shape == matrix.indptr.shape
+        and indices.shape == matrix.indices.shape
+        and np.array_equal(indptr, matrix.indptr)
+        and np.array_equal(indices, matrix.indices)
+    )
 
 
 class PardisoSolver(LinearSolver):

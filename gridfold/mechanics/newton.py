@@ -53,9 +53,12 @@ class NewtonSolver:
     ``increment_tol`` times the smallest cell size while ``|R|`` is within 1e3 of that
     tolerance (round-off floor on large grids).
 
-    The line search halves the step until the energy decreases by the Armijo condition (when
-    the Newton step is a descent direction) or the residual norm decreases by the factor
-    ``1 - 1e-4 alpha``; a step that inverts a cell is cut as well.
+    The line search starts from the whole step, or, for a problem with self-contact
+    (``max_step_fraction(u, step)``, continuous collision detection), from 0.9 times the
+    collision-free fraction of it, so that no iterate interpenetrates. It halves the step
+    until the energy decreases by the Armijo condition (when the Newton step is a descent
+    direction) or the residual norm decreases by the factor ``1 - 1e-4 alpha``; a step that
+    inverts a cell is cut as well.
 
     With ``reuse_factorization`` the solver is a modified Newton method, as in stiff ODE
     codes: the last LU factorisation of the tangent is kept, across iterations and across
@@ -106,6 +109,8 @@ class NewtonSolver:
         step = -self.linear_solver.solve(residual)
         report.time_linear_solve += time.perf_counter() - t0
         if not np.all(np.isfinite(step)):
+            return None
+        if _step_limit(op, u, step) < 1.0:  # the whole step would cross the surface
             return None
         trial = u + step
         t0 = time.perf_counter()
@@ -194,7 +199,7 @@ class NewtonSolver:
             # natural merit function of a minimisation; otherwise (past a bifurcation, at a
             # saddle) Armijo on the residual norm
             slope = float(residual @ step) if energy is not None else 0.0
-            alpha = 1.0
+            alpha = _step_limit(op, u, step)
             for _ in range(self.max_halvings + 1):
                 trial = u + alpha * step
                 t0 = time.perf_counter()
@@ -245,6 +250,17 @@ class NewtonSolver:
             f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
         )
         raise ConvergenceError(report.reason, report)
+
+
+def _step_limit(op, u, step) -> float:
+    """First step length of the line search: 1, or 0.9 times the collision-free fraction
+    of ``step`` when the problem has self-contact (``max_step_fraction``) and the whole
+    step would make its surface pass through itself."""
+    limit = getattr(op, "max_step_fraction", None)
+    if limit is None:
+        return 1.0
+    fraction = limit(u, step)
+    return 1.0 if fraction >= 1.0 else 0.9 * fraction
 
 
 def _valid(energy, norm) -> bool:

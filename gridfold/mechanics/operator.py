@@ -10,6 +10,7 @@ import scipy.sparse as sp
 from ..grids import MaterialGrid
 from . import kernels
 from .boundary import Dirichlet, DofMap
+from .contact import SurfaceContact
 from .geometry import CellGeometry
 from .material import Material
 from .ordering import dof_ordering
@@ -53,6 +54,9 @@ class HyperelasticOperator:
         Nodal dead loads, (n_nodes, 2).
     parallel : bool
         Assemble cell colours in parallel threads.
+    contact : SurfaceContact, optional
+        Self-contact barrier of the free surface (:mod:`gridfold.mechanics.contact`), added
+        to energy, residual and tangent; also settable as the attribute ``contact``.
     """
 
     def __init__(
@@ -62,6 +66,7 @@ class HyperelasticOperator:
         conditions: list[Dirichlet],
         external_force: np.ndarray | None = None,
         parallel: bool = False,
+        contact: SurfaceContact | None = None,
     ):
         self.grid = grid
         self.material = material
@@ -85,6 +90,7 @@ class HyperelasticOperator:
         self._indptr32 = self.pattern.indptr.astype(np.int32)
         self._x_full = self.reference_positions()
         self.counters = {"energy": 0, "residual": 0, "tangent": 0}
+        self.contact = contact
 
     symmetric = True
     """The tangent is the Hessian of an energy."""
@@ -172,6 +178,8 @@ class HyperelasticOperator:
             energy -= float(np.sum(self.external_force * displacement))
             if want_grad:
                 residual -= self.external_force.reshape(-1)[self.dofs.free_mask]
+        if self.contact is not None:
+            energy += self.contact.evaluate(x, residual, want_hess)
         return energy, residual
 
     def energy(self, u: np.ndarray) -> float:
@@ -198,11 +206,23 @@ class HyperelasticOperator:
         return self.linearize(u)[2]
 
     def tangent_matrix(self) -> sp.csr_matrix:
-        """The last assembled tangent as a CSR matrix sharing the pattern's arrays."""
+        """The last assembled tangent as a CSR matrix sharing the pattern's arrays, plus
+        the contact Hessian (another pattern) when a contact pair is active."""
         n = self.n_free
-        return sp.csr_matrix(
+        matrix = sp.csr_matrix(
             (self._data, self._indices32, self._indptr32), shape=(n, n), copy=False
         )
+        if self.contact is not None and self.contact.hessian is not None:
+            return (matrix + self.contact.hessian).tocsr()
+        return matrix
+
+    def max_step_fraction(self, u: np.ndarray, step: np.ndarray) -> float:
+        """Largest fraction of ``step`` from ``u`` free of surface self-intersection
+        (continuous collision detection; 1 without contact)."""
+        if self.contact is None:
+            return 1.0
+        start = self.positions(u).copy()
+        return self.contact.max_step_fraction(start, self.positions(u + step))
 
     # post-processing -----------------------------------------------------------------------
     def stress(self, positions: np.ndarray) -> dict[str, np.ndarray]:
