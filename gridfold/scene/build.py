@@ -8,6 +8,7 @@ from .. import growth
 from ..grids import rectangle_grid
 from ..grids.curved import ellipse_grid, ellipsoid_grid
 from ..mechanics import Material, rectangle_conditions
+from ..mechanics.contact import ContactParameters
 from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
 from .schema import Scene, SceneError
@@ -33,7 +34,9 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
 
     The rectangle has its bottom fixed and u_x = 0 on the sides; the ellipse and the
     ellipsoid a traction-free inner cavity (r = inner_radius) with rigid motion removed by
-    statically determinate point supports (:mod:`gridfold.mechanics.supports`).
+    statically determinate point supports (:mod:`gridfold.mechanics.supports`). With
+    ``[contact] enabled`` the setup carries the barrier parameters of the surface's
+    self-contact (:mod:`gridfold.mechanics.contact`).
 
     Raises
     ------
@@ -73,7 +76,18 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         target_radial=scene.growth.target_radial,
         target_tangential=scene.growth.target_tangential,
     )
-    setup = GrowthSetup(grid, material, law, build_effects(scene), conditions, geo.cortex_thickness)
+    contact = scene.contact
+    setup = GrowthSetup(
+        grid,
+        material,
+        law,
+        build_effects(scene),
+        conditions,
+        geo.cortex_thickness,
+        ContactParameters(contact.activation_distance, contact.stiffness, contact.cavity)
+        if contact.enabled
+        else None,
+    )
     solver, run = scene.solver, scene.run
     settings = RunSettings(
         tau_end=run.tau_end,

@@ -30,6 +30,7 @@ __all__ = [
     "SECTION_ORDER",
     "SOLVER_PRESETS",
     "BandImperfection",
+    "Contact",
     "CortexGrowthPattern",
     "Effect",
     "Geometry",
@@ -385,6 +386,31 @@ class Solver:
 
 
 @dataclass(frozen=True)
+class Contact:
+    """[contact]: frictionless self-contact of the free surface, an IPC barrier
+    (docs/contact.md). On by default: every built geometry has a free surface on which a
+    crease or a deep fold can close; it costs nothing while no pair is within the barrier's
+    activation distance."""
+
+    section: ClassVar[str] = "contact"
+    enabled: bool = _key(
+        "barrier against self-contact of the free outer surface (and cavity, below)", True
+    )
+    activation_distance: float = _key(
+        "barrier activation distance dhat over the shortest reference surface edge",
+        0.25,
+        gt=0,
+        le=1,
+    )
+    stiffness: float = _key("barrier stiffness kappa over the cortex shear modulus", 1.0, gt=0)
+    cavity: bool = _key(
+        "include the inner cavity boundary of the ellipse and the ellipsoid (no effect on "
+        "the rectangle, whose bottom is fixed)",
+        True,
+    )
+
+
+@dataclass(frozen=True)
 class Run:
     """[run]: how far to run and what to keep."""
 
@@ -414,7 +440,8 @@ class Output:
 
 
 SECTIONS: dict[str, type] = {
-    cls.section: cls for cls in (Meta, Geometry, Grid, Material, Growth, Solver, Run, Output)
+    cls.section: cls
+    for cls in (Meta, Geometry, Grid, Material, Growth, Solver, Contact, Run, Output)
 }
 #: TOML order of the sections in a resolved scene (``effects`` is the array of tables).
 SECTION_ORDER = (
@@ -425,6 +452,7 @@ SECTION_ORDER = (
     "growth",
     "effects",
     "solver",
+    "contact",
     "run",
     "output",
 )
@@ -524,6 +552,7 @@ class Scene:
     material: Material = field(default_factory=Material)
     effects: tuple[Effect, ...] = ()
     solver: Solver = field(default_factory=Solver)
+    contact: Contact = field(default_factory=Contact)
     output: Output = field(default_factory=Output)
 
     def __post_init__(self) -> None:

@@ -75,6 +75,36 @@ class Stability:
         return tau, None if np.isnan(wavelength) else wavelength
 
 
+class ContactStatistics:
+    """Self-contact at every accepted step: the most active barrier pairs and the smallest
+    gap of a pair in contact (closer than the barrier's dhat) over the run, in cortex
+    thicknesses; nothing without a contact term."""
+
+    def __init__(self, cortex_thickness: float):
+        self.cortex_thickness = cortex_thickness
+        self.max_pairs = 0
+        self.min_gap = np.inf
+
+    def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
+        contact = pde.op.contact
+        if contact is None:
+            return None
+        positions = pde.op.positions(pde.u)
+        contact.evaluate(positions)  # counts the pairs of this state
+        self.max_pairs = max(self.max_pairs, contact.n_pairs)
+        gap = contact.min_gap(positions, contact.dhat) / self.cortex_thickness
+        self.min_gap = min(self.min_gap, gap)
+        return None
+
+    def summary(self) -> dict:
+        """``contact_pairs`` (max over the accepted states) and ``min_gap`` (in h; None if
+        no pair ever came within dhat)."""
+        return {
+            "contact_pairs": self.max_pairs,
+            "min_gap": None if not np.isfinite(self.min_gap) else float(self.min_gap),
+        }
+
+
 class Checkpointer:
     """Write a checkpoint every ``every`` accepted steps (and on request)."""
 

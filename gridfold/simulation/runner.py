@@ -19,7 +19,8 @@ from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
-from .monitors import Checkpointer, History, Progress, Stability
+from ..mechanics.contact import ContactParameters, SurfaceContact
+from .monitors import Checkpointer, ContactStatistics, History, Progress, Stability
 
 STEPPERS = ("implicit-growth", "runge-kutta")
 
@@ -107,7 +108,8 @@ class RunSettings:
 
 @dataclass
 class GrowthSetup:
-    """What to simulate: grid, materials, growth law, effects, boundary conditions."""
+    """What to simulate: grid, materials, growth law, effects, boundary conditions and the
+    surface's self-contact."""
 
     grid: MaterialGrid
     material: Material
@@ -115,6 +117,8 @@ class GrowthSetup:
     effects: list[Effect] = field(default_factory=list)
     conditions: list[Dirichlet] = field(default_factory=list)
     cortex_thickness: float = 0.05
+    contact: ContactParameters | None = None
+    """Self-contact barrier of the free surface (None: no contact term)."""
 
 
 @dataclass
@@ -134,6 +138,7 @@ class RunResult:
     tau_bifurcation: float | None = None
     bifurcation_wavelength: float | None = None
     stability: dict = field(default_factory=dict)
+    contact: dict = field(default_factory=dict)
     positions: np.ndarray | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
@@ -174,6 +179,11 @@ def run_growth(
         reuse_factorization=settings.reuse_factorization,
     )
     eq = StressDrivenGrowth(model, setup.conditions, newton=newton, parallel=settings.parallel)
+    contact = ContactStatistics(setup.cortex_thickness)
+    if setup.contact is not None:
+        eq.op.contact = SurfaceContact(
+            setup.grid, eq.op.dofs, setup.material.cortex_shear_modulus, setup.contact
+        )
     # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
     settings_record = json.loads(
         json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
@@ -238,7 +248,7 @@ def run_growth(
             offsets,
             stability,
         )
-        solver.monitors = [history, stability, keeper, progress]
+        solver.monitors = [history, stability, contact, keeper, progress]
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
@@ -311,6 +321,7 @@ def run_growth(
         tau_bifurcation=tau_bifurcation,
         bifurcation_wavelength=bifurcation_wavelength,
         stability={k: list(v) for k, v in stability.rows.items()},
+        contact=contact.summary(),
         positions=eq.positions(),
     )
     write_json_atomic(

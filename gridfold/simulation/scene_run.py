@@ -108,6 +108,9 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "n_factorizations": result.counters.get("factorizations"),
         "n_steps": result.counters.get("steps"),
         "n_rejected_steps": result.counters.get("rejected"),
+        "contact": scene.contact.enabled,
+        "contact_pairs": result.contact.get("contact_pairs") if scene.contact.enabled else None,
+        "min_gap": result.contact.get("min_gap") if scene.contact.enabled else None,
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
     }
