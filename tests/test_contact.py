@@ -12,6 +12,7 @@ from gridfold.analysis.surface import (
 )
 from gridfold.grids import CORTEX, rectangle_grid
 from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
+from gridfold.growth import GrowthLaw, GrowthModel, ImplicitGrowthStep
 from gridfold.mechanics import (
     Dirichlet,
     DofMap,
@@ -233,6 +234,62 @@ class IterateRecorder:
     def linearize(self, u):
         self._record(u)
         return self.op.linearize(u)
+
+
+def closed_crease():
+    """Energy operator with contact, and the equilibrium positions of the block of
+    :func:`test_crease_closed_by_growth_never_penetrates` at cortical growth G_t = 2, where
+    the crease is closed and pairs are active."""
+    grid = rectangle_grid(0.3, 0.3, 0.05, cells_per_thickness=2, grading=1.3)
+    material = Material(beta=1.0, bulk_ratio=20.0)
+    op = HyperelasticOperator(grid, material, rectangle_conditions())
+    op.contact = SurfaceContact(grid, op.dofs, material.cortex_shear_modulus)
+    newton = NewtonSolver(max_iterations=60, max_halvings=30)
+    u = op.free_vector(op.reference_positions())
+    x_cells = grid.cell_coordinates[0]
+    cortex = grid.cell_material == CORTEX
+    for g in np.arange(1.4, 2.01, 0.02):
+        op.set_growth(1.0, np.where(cortex, g * (1 - 0.01 * np.cos(2 * np.pi * x_cells / 0.3)), 1))
+        u, _ = newton.solve(op, u)
+    return op, u
+
+
+def test_implicit_growth_step_carries_the_contact_terms(rng):
+    """The condensed (unsymmetric) tangent of the implicit growth step with active contact
+    pairs against central differences of its residual: the contact gradient is in the
+    residual and its Hessian in the tangent (step 1e-7 of the unknowns' scale; local
+    updates are converged to 1e-12, so differences resolve ~1e-7 relative, as in
+    tests/test_growth.py)."""
+    op, u = closed_crease()
+    model = GrowthModel(op.grid, op.material, GrowthLaw(2.5e-3))
+    step = ImplicitGrowthStep(op, model)
+    log_growth = np.log(np.stack([op.growth_r, op.growth_t], axis=1))
+    step.prepare(log_growth, 0.01, 1e-3)
+    _, residual, tangent = step.linearize(u)
+    assert op.contact.n_pairs > 0 and op.contact.hessian is not None
+    contact_part = op.contact.hessian.toarray()
+    assert np.abs(contact_part).max() > 0
+    tangent = tangent.toarray()
+    eps = 1e-7
+    for _ in range(3):
+        direction = rng.standard_normal(u.shape)
+        fd = (
+            step.energy_residual(u + eps * direction)[1]
+            - step.energy_residual(u - eps * direction)[1]
+        ) / (2 * eps)
+        exact = tangent @ direction
+        assert np.linalg.norm(fd - exact) <= 1e-6 * np.linalg.norm(exact)
+        # and the contact Hessian matters at this tolerance: without it the check fails
+        without = exact - contact_part @ direction
+        assert np.linalg.norm(fd - without) > 1e-4 * np.linalg.norm(exact)
+    contact, op.contact = op.contact, None
+    plain = step.energy_residual(u)[1]
+    op.contact = contact
+    gradient = np.zeros_like(u)
+    contact.evaluate(op.positions(u), gradient)
+    np.testing.assert_allclose(residual - plain, gradient, rtol=0, atol=1e-12 * np.abs(plain).max())
+    assert np.abs(gradient).max() > 1e-6 * np.abs(plain).max()
+    assert step.max_step_fraction(u, np.zeros_like(u)) == 1.0
 
 
 @pytest.mark.parametrize("contact", [False, True])
