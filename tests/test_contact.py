@@ -24,6 +24,8 @@ from gridfold.mechanics import (
 )
 from gridfold.mechanics.contact import ContactParameters, SurfaceContact
 from gridfold.mechanics.supports import ellipse_conditions, ellipsoid_conditions
+from gridfold.scene import SceneError, loads_scene
+from gridfold.scene.build import build_setup
 
 GRIDS = {
     "rectangle": (
@@ -58,6 +60,7 @@ def make_contact(kind: str, **parameters):
     build, conditions = GRIDS[kind]
     grid = build()
     dofs = DofMap.from_conditions(grid, conditions(grid))
+    parameters = {"cavity": False, **parameters}  # the outer surface alone: one polyline
     return grid, dofs, SurfaceContact(grid, dofs, 2.5, ContactParameters(**parameters))
 
 
@@ -337,3 +340,42 @@ def test_superlu_pattern_cache_compares_the_pattern(rng):
     for matrix in (a, b, a):
         solver.factorize(matrix, symmetric=True, ordering=ordering)
         np.testing.assert_allclose(matrix @ solver.solve(rhs), rhs, rtol=1e-12)
+
+
+SCENE = """
+[geometry]
+kind = "rectangle"
+
+[growth]
+gamma_g = 2.5e-3
+
+[run]
+tau_end = 0.035
+"""
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        ((), ContactParameters(0.25, 1.0, True)),
+        (("contact.enabled=false",), None),
+        (("contact.activation_distance=0.5", "contact.stiffness=10"), ContactParameters(0.5, 10)),
+    ],
+)
+def test_scene_contact_section_builds_the_barrier(overrides, expected):
+    """[contact] is on by default with the documented barrier parameters; off builds none."""
+    setup, _ = build_setup(loads_scene(SCENE, overrides))
+    if expected is None:
+        assert setup.contact is None
+    else:
+        assert setup.contact == expected
+
+
+@pytest.mark.parametrize(
+    "override",
+    ["contact.activation_distance=0", "contact.activation_distance=1.5", "contact.stiffness=-1"],
+)
+def test_scene_contact_rejects_bad_values(override):
+    key = override.split("=")[0]
+    with pytest.raises(SceneError, match=key.replace(".", r"\.")):
+        loads_scene(SCENE, [override])

@@ -80,7 +80,7 @@ class ContactParameters:
 
     activation_distance: float = 0.25
     stiffness: float = 1.0
-    cavity: bool = False
+    cavity: bool = True
 
     def __post_init__(self):
         if not 0 < self.activation_distance <= 1:
