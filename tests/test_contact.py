@@ -60,7 +60,6 @@ def make_contact(kind: str, **parameters):
     build, conditions = GRIDS[kind]
     grid = build()
     dofs = DofMap.from_conditions(grid, conditions(grid))
-    parameters = {"cavity": False, **parameters}  # the outer surface alone: one polyline
     return grid, dofs, SurfaceContact(grid, dofs, 2.5, ContactParameters(**parameters))
 
 
@@ -357,7 +356,7 @@ tau_end = 0.035
 @pytest.mark.parametrize(
     ("overrides", "expected"),
     [
-        ((), ContactParameters(0.25, 1.0, True)),
+        ((), ContactParameters(0.25, 1.0, False)),
         (("contact.enabled=false",), None),
         (("contact.activation_distance=0.5", "contact.stiffness=10"), ContactParameters(0.5, 10)),
     ],

@@ -75,12 +75,14 @@ class ContactParameters:
     stiffness : float
         kappa over the cortex shear modulus.
     cavity : bool
-        Also let the inner cavity boundary of a curved domain touch itself.
+        Also let the inner cavity boundary of a curved domain touch itself. Its edges are
+        shorter than the surface's (by the inner radius), and dhat is a fraction of the
+        shortest edge of either, so this shrinks the barrier layer of the outer surface.
     """
 
     activation_distance: float = 0.25
     stiffness: float = 1.0
-    cavity: bool = True
+    cavity: bool = False
 
     def __post_init__(self):
         if not 0 < self.activation_distance <= 1:

@@ -405,8 +405,9 @@ class Contact:
     stiffness: float = _key("barrier stiffness kappa over the cortex shear modulus", 1.0, gt=0)
     cavity: bool = _key(
         "include the inner cavity boundary of the ellipse and the ellipsoid (no effect on "
-        "the rectangle, whose bottom is fixed)",
-        True,
+        "the rectangle, whose bottom is fixed); its edges are shorter than the surface's, so "
+        "this also shrinks dhat",
+        False,
     )
 
 
