@@ -14,6 +14,7 @@ from .schema import (
     EFFECTS,
     SECTION_ORDER,
     SECTIONS,
+    Contact,
     Effect,
     Geometry,
     Grid,
@@ -46,6 +47,7 @@ class Scene:
     material: Material = field(default_factory=Material)
     effects: tuple[Effect, ...] = ()
     solver: Solver = field(default_factory=Solver)
+    contact: Contact = field(default_factory=Contact)
     output: Output = field(default_factory=Output)
 
     def __post_init__(self) -> None:
