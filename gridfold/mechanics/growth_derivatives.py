@@ -24,17 +24,15 @@ kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``
 import numpy as np
 
 from .._jit import jit
-from .kernels import (
-    CENTRE,
-    _bt_vector,
-    _invariant_derivatives,
+from .kernels import CENTRE, mean_dilatation, potential_derivatives
+from .primitives import (
+    bt_vector,
     cauchy_stress,
     elastic_deformation,
     growth_constants,
-    mean_dilatation,
+    invariant_derivatives,
     planar_tensor,
     point_operator,
-    potential_derivatives,
 )
 
 
@@ -176,8 +174,8 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
         jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
         f0 = point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
-        _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
-        _bt_vector(b, dj, dj0_x)
+        _, jac0 = invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
+        bt_vector(b, dj, dj0_x)
     if not jac0 > 0.0:
         out[:, :] = np.nan
         return np.inf
@@ -185,7 +183,7 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     energy = 0.0
     for q in range(4):
         f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
-        s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
+        s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             out[:, :] = np.nan
             return np.inf
@@ -193,16 +191,16 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
         dphi_ddet = potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
         w = weights[q]
         energy += w * phi
-        _bt_vector(b, ds, ds_x)
-        _bt_vector(b, dj, dj_x)
+        bt_vector(b, ds, ds_x)
+        bt_vector(b, dj, dj_x)
         for c in range(2):
             for k in range(2):
                 for n in range(2):
                     m_c[k, n] = dm[k, n, c]
-            s_c, _ = _invariant_derivatives(
+            s_c, _ = invariant_derivatives(
                 f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
             )
-            _bt_vector(b, ds_c, ds_cx)
+            bt_vector(b, ds_c, ds_cx)
             dphi_s = dphi_ddet[0] * d_det_growth[c]  # d2phi[0, 0] = 0: phi is linear in s
             dphi_j = dphi_ddet[1] * d_det_growth[c] + d2phi[1, 0] * s_c
             dphi_j0 = dphi_ddet[2] * d_det_growth[c] + d2phi[2, 0] * s_c
@@ -297,7 +295,7 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         djc[3] = f[0] * f[4]
         djc[4] = f[0] * f[3] - f[1] * f[2]
         djc_x = np.empty(8)
-        _bt_vector(b, djc, djc_x)
+        bt_vector(b, djc, djc_x)
         for r in range(8):
             dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - djc_x[r] / jc)
     inv_gr = 1.0 / growth_r

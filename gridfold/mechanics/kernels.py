@@ -39,6 +39,16 @@ from numba import prange
 
 from .._jit import jit, renamed
 from .kernel_data import CellKernelData
+from .primitives import (
+    add_btab,
+    bt_vector,
+    cauchy_stress,
+    elastic_deformation,
+    growth_constants,
+    invariant_derivatives,
+    planar_tensor,
+    point_operator,
+)
 
 N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
 CENTRE = 4
@@ -84,93 +94,6 @@ def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     return phi, dphi, d2phi
 
 
-@jit
-def point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
-    """Fill b (5, 8) with df/dx_e at one point of a cell and return f (5,).
-
-    ``f = (F11, F12, F21, F22, F33)`` is linear in the node positions ``xe`` (4, 2): the
-    in-plane gradient from the shape gradients ``dndx`` (4, 2) at the point, ``F33 = rho / P``
-    axisymmetric (shape values ``n_q`` (4,), ``inv_radius`` = 1/P), 1 in plane strain.
-    """
-    f = np.zeros(5)
-    b[:, :] = 0.0
-    for node in range(4):
-        for i in range(2):
-            for k in range(2):
-                f[2 * i + k] += xe[node, i] * dndx[node, k]
-                b[2 * i + k, 2 * node + i] = dndx[node, k]
-    if axisymmetric:
-        for node in range(4):
-            f[4] += n_q[node] * xe[node, 0] * inv_radius
-            b[4, 2 * node] = n_q[node] * inv_radius
-    else:
-        f[4] = 1.0
-    return f
-
-
-@jit
-def _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
-    """s = |F G^-1|^2 (stretched part) and J = det F with their f-derivatives."""
-    f11, f12, f21, f22, f33 = f[0], f[1], f[2], f[3], f[4]
-    s = 0.0
-    ds[:] = 0.0
-    hs[:, :] = 0.0
-    for i in range(2):
-        for k in range(2):
-            fm = f[2 * i] * m[0, k] + f[2 * i + 1] * m[1, k]
-            s += fm * f[2 * i + k]
-            ds[2 * i + k] = 2.0 * fm
-            for n in range(2):
-                hs[2 * i + k, 2 * i + n] = 2.0 * m[k, n]
-    det2 = f11 * f22 - f12 * f21
-    jac = det2 * f33
-    dj[0] = f22 * f33
-    dj[1] = -f21 * f33
-    dj[2] = -f12 * f33
-    dj[3] = f11 * f33
-    dj[4] = det2
-    hj[:, :] = 0.0
-    hj[0, 3] = hj[3, 0] = f33
-    hj[1, 2] = hj[2, 1] = -f33
-    if axisymmetric:
-        s += f33 * f33 * g33_inv2
-        ds[4] = 2.0 * f33 * g33_inv2
-        hs[4, 4] = 2.0 * g33_inv2
-        hj[0, 4] = hj[4, 0] = f22
-        hj[3, 4] = hj[4, 3] = f11
-        hj[1, 4] = hj[4, 1] = -f21
-        hj[2, 4] = hj[4, 2] = -f12
-    return s, jac
-
-
-@jit
-def _add_btab(b, mat, scale, out):
-    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
-    mat_b = np.zeros((5, 8))
-    for i in range(5):
-        for j in range(5):
-            mat_ij = mat[i, j]
-            if mat_ij != 0.0:
-                for c in range(8):
-                    mat_b[i, c] += mat_ij * b[j, c]
-    for i in range(5):
-        for r in range(8):
-            bir = b[i, r] * scale
-            if bir != 0.0:
-                for c in range(8):
-                    out[r, c] += bir * mat_b[i, c]
-
-
-@jit
-def _bt_vector(b, v, out):
-    """out = b.T @ v for b (5, 8)."""
-    for r in range(8):
-        acc = 0.0
-        for i in range(5):
-            acc += b[i, r] * v[i]
-        out[r] = acc
-
-
 @jit(inline="always")
 def cell_view(grid_data, cell):
     """The :class:`~gridfold.mechanics.kernel_data.CellKernelData` of ``cell`` (views)."""
@@ -185,76 +108,6 @@ def cell_view(grid_data, cell):
         grid_data.bulk_modulus[cell],
         grid_data.axisymmetric,
     )
-
-
-@jit
-def planar_tensor(c_r, c_t, e_r, e_t, out):
-    """``out`` (2, 2) = c_r e_r e_r^T + c_t e_t e_t^T in the x-y basis.
-
-    With ``(1/G_r, 1/G_t)`` this is G^-1 (eq 4), with ``(G_r^-2, G_t^-2)`` the metric
-    ``M = G^-T G^-1`` of the energy, with their derivatives in (G_r, G_t) their derivatives.
-    """
-    for k in range(2):
-        for n in range(2):
-            out[k, n] = c_r * e_r[k] * e_r[n] + c_t * e_t[k] * e_t[n]
-
-
-@jit
-def growth_constants(growth_r, growth_t, axisymmetric):
-    """The growth-dependent scalars of :func:`potential_derivatives`.
-
-    Returns
-    -------
-    tuple
-        ``(det_growth, g33_inv2, p, a, e)``: ``det G`` (``G_r G_t`` in plane strain,
-        ``G_r G_t^2`` axisymmetric), ``G_33^-2`` (1 in plane strain) and the exponents of the
-        module docstring.
-    """
-    if axisymmetric:
-        inv_gt = 1.0 / growth_t
-        return growth_r * growth_t * growth_t, inv_gt * inv_gt, 2.0 / 3.0, 0.0, 0.0
-    return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
-
-
-@jit
-def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
-    """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
-    ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
-    plane strain."""
-    fe[:, :] = 0.0
-    for i in range(2):
-        for k in range(2):
-            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
-    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
-
-
-@jit
-def cauchy_stress(fe, mu, kappa, bl, sig):
-    """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
-
-    ``sigma = mu J*^(-5/3) (b - tr(b)/3 I) + kappa (J* - 1) I`` with ``b = F* F*^T``.
-    ``fe`` (3, 3) is F* (``J* > 0`` is the caller's to check); ``bl`` (3, 3) receives b and
-    ``sig`` (3, 3) sigma.
-
-    Returns
-    -------
-    tuple of float
-        ``(J*, iso, tr b)`` with ``iso = mu J*^(-5/3)``, for derivatives of sigma.
-    """
-    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
-    bl[:, :] = 0.0
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                bl[i, j] += fe[i, k] * fe[j, k]
-    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
-    iso = mu * jac ** (-5.0 / 3.0)
-    vol = kappa * (jac - 1.0)
-    for i in range(3):
-        for j in range(3):
-            sig[i, j] = iso * bl[i, j]
-        sig[i, i] += vol - iso * i1 / 3.0
-    return jac, iso, i1
 
 
 @jit
@@ -280,12 +133,12 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     djbar_x[:] = 0.0
     for q in range(4):
         f = point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
-        _, jac = _invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
+        _, jac = invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
         if not jac > 0.0:
             return 0.0
         wq = weights[q] / total
         jbar += wq * jac
-        _bt_vector(bq[q], dj, dj_x)
+        bt_vector(bq[q], dj, dj_x)
         for r in range(8):
             djbar_x[r] += wq * dj_x[r]
     return jbar
@@ -297,7 +150,7 @@ def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
     (``weights`` (4,): the cell's Gauss weights)."""
     total = weights[0] + weights[1] + weights[2] + weights[3]
     for q in range(4):
-        _add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
+        add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
 @jit
@@ -354,8 +207,8 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
     else:
         f0 = point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
-        _, jac0 = _invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
-        _bt_vector(b0, dj, dj0_x)
+        _, jac0 = invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
+        bt_vector(b0, dj, dj0_x)
     if not jac0 > 0.0:
         return np.inf
 
@@ -368,7 +221,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
     weight_dphi_dj0 = 0.0
     for q in range(4):
         f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
-        s, jac = _invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
+        s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
         phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
@@ -376,8 +229,8 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         energy += w * phi
         if not (want_grad or want_hess):
             continue
-        _bt_vector(b, ds, ds_x)
-        _bt_vector(b, dj, dj_x)
+        bt_vector(b, ds, ds_x)
+        bt_vector(b, dj, dj_x)
         if want_grad:
             for r in range(8):
                 grad[r] += w * (dphi[0] * ds_x[r] + dphi[1] * dj_x[r] + dphi[2] * dj0_x[r])
@@ -386,7 +239,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
             for i in range(5):
                 for j in range(5):
                     htot[i, j] = dphi[0] * hs[i, j] + dphi[1] * hj[i, j]
-            _add_btab(b, htot, w, hess)
+            add_btab(b, htot, w, hess)
             for r in range(8):
                 v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
                 for c in range(8):
@@ -402,7 +255,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         if axisymmetric:
             add_mean_dilatation_hessian(bq, hjq, weights, weight_dphi_dj0, hess)
         else:
-            _add_btab(b0, hj0, weight_dphi_dj0, hess)
+            add_btab(b0, hj0, weight_dphi_dj0, hess)
     return energy
 
 

@@ -1,0 +1,176 @@
+"""Small jitted building blocks shared by the kernels of the energy
+(:mod:`~gridfold.mechanics.kernels`), its growth derivatives
+(:mod:`~gridfold.mechanics.growth_derivatives`) and the growth step
+(:mod:`~gridfold.growth.step_kernel`), each written once.
+
+* :func:`point_operator`: ``f = (F11, F12, F21, F22, F33)`` at one point and ``B = df/dx_e``;
+* :func:`invariant_derivatives`: ``s = |F G^-1|^2`` and ``J = det F`` with their
+  f-derivatives;
+* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops;
+* :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
+  derivatives;
+* :func:`growth_constants`: ``det G``, ``G_33^-2`` and the exponents of the potential;
+* :func:`elastic_deformation`: ``F* = F G^-1`` (eq 1);
+* :func:`cauchy_stress`: the Cauchy stress of eq 2 for ``F*``.
+"""
+
+import numpy as np
+
+from .._jit import jit
+
+
+@jit
+def point_operator(b, xe, dndx, n_q, inv_radius, axisymmetric):
+    """Fill b (5, 8) with df/dx_e at one point of a cell and return f (5,).
+
+    ``f = (F11, F12, F21, F22, F33)`` is linear in the node positions ``xe`` (4, 2): the
+    in-plane gradient from the shape gradients ``dndx`` (4, 2) at the point, ``F33 = rho / P``
+    axisymmetric (shape values ``n_q`` (4,), ``inv_radius`` = 1/P), 1 in plane strain.
+    """
+    f = np.zeros(5)
+    b[:, :] = 0.0
+    for node in range(4):
+        for i in range(2):
+            for k in range(2):
+                f[2 * i + k] += xe[node, i] * dndx[node, k]
+                b[2 * i + k, 2 * node + i] = dndx[node, k]
+    if axisymmetric:
+        for node in range(4):
+            f[4] += n_q[node] * xe[node, 0] * inv_radius
+            b[4, 2 * node] = n_q[node] * inv_radius
+    else:
+        f[4] = 1.0
+    return f
+
+
+@jit
+def invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
+    """s = |F G^-1|^2 (stretched part) and J = det F with their f-derivatives."""
+    f11, f12, f21, f22, f33 = f[0], f[1], f[2], f[3], f[4]
+    s = 0.0
+    ds[:] = 0.0
+    hs[:, :] = 0.0
+    for i in range(2):
+        for k in range(2):
+            fm = f[2 * i] * m[0, k] + f[2 * i + 1] * m[1, k]
+            s += fm * f[2 * i + k]
+            ds[2 * i + k] = 2.0 * fm
+            for n in range(2):
+                hs[2 * i + k, 2 * i + n] = 2.0 * m[k, n]
+    det2 = f11 * f22 - f12 * f21
+    jac = det2 * f33
+    dj[0] = f22 * f33
+    dj[1] = -f21 * f33
+    dj[2] = -f12 * f33
+    dj[3] = f11 * f33
+    dj[4] = det2
+    hj[:, :] = 0.0
+    hj[0, 3] = hj[3, 0] = f33
+    hj[1, 2] = hj[2, 1] = -f33
+    if axisymmetric:
+        s += f33 * f33 * g33_inv2
+        ds[4] = 2.0 * f33 * g33_inv2
+        hs[4, 4] = 2.0 * g33_inv2
+        hj[0, 4] = hj[4, 0] = f22
+        hj[3, 4] = hj[4, 3] = f11
+        hj[1, 4] = hj[4, 1] = -f21
+        hj[2, 4] = hj[4, 2] = -f12
+    return s, jac
+
+
+@jit
+def add_btab(b, mat, scale, out):
+    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
+    mat_b = np.zeros((5, 8))
+    for i in range(5):
+        for j in range(5):
+            mat_ij = mat[i, j]
+            if mat_ij != 0.0:
+                for c in range(8):
+                    mat_b[i, c] += mat_ij * b[j, c]
+    for i in range(5):
+        for r in range(8):
+            bir = b[i, r] * scale
+            if bir != 0.0:
+                for c in range(8):
+                    out[r, c] += bir * mat_b[i, c]
+
+
+@jit
+def bt_vector(b, v, out):
+    """out = b.T @ v for b (5, 8)."""
+    for r in range(8):
+        acc = 0.0
+        for i in range(5):
+            acc += b[i, r] * v[i]
+        out[r] = acc
+
+
+@jit
+def planar_tensor(c_r, c_t, e_r, e_t, out):
+    """``out`` (2, 2) = c_r e_r e_r^T + c_t e_t e_t^T in the x-y basis.
+
+    With ``(1/G_r, 1/G_t)`` this is G^-1 (eq 4), with ``(G_r^-2, G_t^-2)`` the metric
+    ``M = G^-T G^-1`` of the energy, with their derivatives in (G_r, G_t) their derivatives.
+    """
+    for k in range(2):
+        for n in range(2):
+            out[k, n] = c_r * e_r[k] * e_r[n] + c_t * e_t[k] * e_t[n]
+
+
+@jit
+def growth_constants(growth_r, growth_t, axisymmetric):
+    """The growth-dependent scalars of :func:`~gridfold.mechanics.kernels.potential_derivatives`.
+
+    Returns
+    -------
+    tuple
+        ``(det_growth, g33_inv2, p, a, e)``: ``det G`` (``G_r G_t`` in plane strain,
+        ``G_r G_t^2`` axisymmetric), ``G_33^-2`` (1 in plane strain) and the exponents of the
+        docstring of :mod:`~gridfold.mechanics.kernels`.
+    """
+    if axisymmetric:
+        inv_gt = 1.0 / growth_t
+        return growth_r * growth_t * growth_t, inv_gt * inv_gt, 2.0 / 3.0, 0.0, 0.0
+    return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
+
+
+@jit
+def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
+    """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
+    ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
+    plane strain."""
+    fe[:, :] = 0.0
+    for i in range(2):
+        for k in range(2):
+            fe[i, k] = f[2 * i] * ginv[0, k] + f[2 * i + 1] * ginv[1, k]
+    fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
+
+
+@jit
+def cauchy_stress(fe, mu, kappa, bl, sig):
+    """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
+
+    ``sigma = mu J*^(-5/3) (b - tr(b)/3 I) + kappa (J* - 1) I`` with ``b = F* F*^T``.
+    ``fe`` (3, 3) is F* (``J* > 0`` is the caller's to check); ``bl`` (3, 3) receives b and
+    ``sig`` (3, 3) sigma.
+
+    Returns
+    -------
+    tuple of float
+        ``(J*, iso, tr b)`` with ``iso = mu J*^(-5/3)``, for derivatives of sigma.
+    """
+    jac = (fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]) * fe[2, 2]
+    bl[:, :] = 0.0
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                bl[i, j] += fe[i, k] * fe[j, k]
+    i1 = bl[0, 0] + bl[1, 1] + bl[2, 2]
+    iso = mu * jac ** (-5.0 / 3.0)
+    vol = kappa * (jac - 1.0)
+    for i in range(3):
+        for j in range(3):
+            sig[i, j] = iso * bl[i, j]
+        sig[i, i] += vol - iso * i1 / 3.0
+    return jac, iso, i1
