@@ -1,12 +1,15 @@
-"""Equilibrium of the grown body: discrete energy (eqs 1-3), kernels, Newton, continuation."""
+"""Equilibrium of the grown body: discrete energy (eqs 1-3), kernels, self-contact, Newton,
+continuation."""
 
 from .boundary import Dirichlet, DofMap, rectangle_conditions
+from .contact import ContactParameters, SurfaceContact
 from .linear_solvers import LinearSolver
 from .material import Material
 from .newton import ConvergenceError, NewtonReport, NewtonSolver
 from .operator import HyperelasticOperator
 
 __all__ = [
+    "ContactParameters",
     "ConvergenceError",
     "Dirichlet",
     "DofMap",
@@ -15,5 +18,6 @@ __all__ = [
     "Material",
     "NewtonReport",
     "NewtonSolver",
+    "SurfaceContact",
     "rectangle_conditions",
 ]
