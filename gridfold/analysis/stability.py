@@ -31,8 +31,13 @@ def smallest_eigenpair(op: HyperelasticOperator, u: np.ndarray, count: int = 6) 
     (shift-invert Lanczos about 0), and its mode.
 
     Near a bifurcation the spectrum is dense (the critical stress depends little on the
-    wavenumber), so several eigenvalues are computed and the smallest kept: once eigenvalues
-    have crossed zero, the most negative belongs to the mode that crossed first.
+    wavenumber), so several eigenvalues are computed and the smallest kept. Once eigenvalues
+    have crossed zero the most negative one need *not* belong to the mode that crossed
+    first (on a film over a soft core it belongs to a longer mode, whose eigenvalue falls
+    faster with the load), and the plain eigenvalues of K, unlike those of K v = lambda M v,
+    order the modes differently on different grids. For the critical mode and its
+    wavelength use :func:`gridfold.analysis.bifurcation.locate_bifurcation`, which refines
+    the crossing and takes the null vector there.
 
     The eigenvalue is divided by mu_max times the squared smallest cell size, so that it
     does not scale with the grid.

@@ -1,0 +1,102 @@
+"""Locating the elastic bifurcation and its critical mode (gridfold.analysis.bifurcation)."""
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from gridfold.analysis import bifurcation as bf
+from gridfold.grids import rectangle_grid
+from gridfold.growth import GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.linearized import film_substrate as fs
+from gridfold.mechanics import Material, rectangle_conditions
+
+
+def film_on_substrate(beta, cells_per_thickness, periods, aspect_ratio=1.0, grading=1.1):
+    """A cortex of unit thickness on an elastic core 2 lambda deep, L = periods * lambda,
+    lambda the exact critical wavelength (so the side conditions admit it, n = 2 periods)."""
+    wavelength = fs.wrinkling(beta).wavelength
+    grid = rectangle_grid(
+        periods * wavelength, 2 * wavelength, 1.0, cells_per_thickness, grading, aspect_ratio
+    )
+    # kappa/mu = 1e4: incompressible as in the theory to O(1e-4); F-bar does not lock
+    model = GrowthModel(grid, Material(beta, 1e4), GrowthLaw(1.0, core="elastic"))
+    return StressDrivenGrowth(model, rectangle_conditions())
+
+
+def test_lumped_mass_is_the_area_per_component():
+    grid = rectangle_grid(1.0, 0.5, 0.05, 2)
+    pde = StressDrivenGrowth(
+        GrowthModel(grid, Material(), GrowthLaw(1.0, core="elastic")), rectangle_conditions()
+    )
+    mass = bf.lumped_mass(pde.op)
+    assert mass.shape == (pde.op.n_free,)
+    full = np.zeros(grid.n_nodes * 2)
+    full[pde.op.dofs.free_mask] = mass
+    assert full[0::2].sum() <= 0.55 and np.all(mass > 0)
+    # all nodes' masses (free or not) add up to the area in each component
+    nodal = np.zeros(grid.n_nodes)
+    np.add.at(nodal, grid.connectivity.ravel(), np.repeat(pde.op.geometry.volume / 4, 4))
+    assert nodal.sum() == pytest.approx(0.55, rel=1e-12)
+
+
+@pytest.mark.parametrize("periods", [3.3, 7.71])
+def test_fitted_wavelength_is_exact_for_a_sinusoid(periods):
+    # a non-integer number of periods: twice the mean zero spacing or the FFT bin are off
+    grid = rectangle_grid(2.0, 0.5, 0.05, 1)
+    wavelength = 2.0 / periods
+    x = grid.node_positions[:, 0]
+    mode = np.zeros((grid.n_nodes, 2))
+    mode[:, 1] = np.cos(2 * np.pi * x / wavelength + 0.4)
+    assert bf.fitted_wavelength(grid, mode) == pytest.approx(wavelength, rel=1e-6)
+    assert bf.fitted_wavelength(grid, np.zeros_like(mode)) is None
+
+
+def test_critical_modes_solve_the_generalized_problem():
+    pde = film_on_substrate(10.0, 1, 2.0)
+    tau = fs.wrinkling(10.0).growth - 1
+    growth_r, growth_t = np.ones(pde.grid.n_cells), np.ones(pde.grid.n_cells)
+    pde.model.prescribed_growth(tau, growth_r, growth_t)
+    pde.equilibrate(growth_r, growth_t)
+    spectrum = bf.spectrum(pde.op, pde.u, 4)
+    modes = spectrum.modes
+    K = pde.op.tangent(pde.u).toarray()
+    M = bf.lumped_mass(pde.op)
+    dense = scipy.linalg.eigh(K, np.diag(M), eigvals_only=True)
+    nearest = dense[np.argsort(np.abs(dense))[:4]]
+    # the coarse grid is past its crossing at the exact tau: the inertia sees it
+    assert spectrum.negative == np.count_nonzero(dense < 0) > 0
+    assert spectrum.indicator < 0
+    values = [m.eigenvalue for m in modes]
+    assert values == sorted(values)
+    # Lanczos at tol 1e-10 against LAPACK: relative to the spectrum's scale
+    assert np.allclose(values, np.sort(nearest), atol=1e-8 * np.abs(dense).max())
+    v = modes[0].displacement.reshape(-1)[pde.op.dofs.free_mask]
+    residual = np.linalg.norm(K @ v - values[0] * M * v)
+    assert residual < 1e-6 * np.abs(dense).max() * np.linalg.norm(v)
+
+
+def test_locate_bifurcation_refines_the_crossing():
+    pde = film_on_substrate(10.0, 1, 3.0)
+    tau_exact = fs.wrinkling(10.0).growth - 1
+    states, values = bf.scan_stability(pde, [0.7 * tau_exact, 1.3 * tau_exact])
+    assert values[0] > 0 > values[1]
+    path = bf.FrozenGrowthPath(pde, *states, count=3)
+    result = bf.locate_bifurcation(path, rtol=1e-4)
+    assert result.tau_error <= 1e-4 * result.tau
+    # the null vector: its eigenvalue is zero on the scale of the bracket's eigenvalues
+    assert abs(result.modes[0].eigenvalue) < 1e-3 * min(abs(v) for v in values)
+    below, above = (path.spectrum(result.tau * f).indicator for f in (1 - 1e-3, 1 + 1e-3))
+    assert below > 0 > above
+    # a mode of the side conditions, cos(n pi x'/L): its fitted wavelength is 2L/n exactly
+    # (the one-cell cortex is too soft for the exact n; the converged grids are slow tests)
+    length = 3.0 * fs.wrinkling(10.0).wavelength
+    n = round(2 * length / result.wavelength)
+    assert result.wavelength == pytest.approx(2 * length / n, rel=1e-6)
+    with pytest.raises(ValueError, match="do not bracket"):
+        bf.locate_bifurcation(
+            bf.FrozenGrowthPath(
+                pde,
+                states[1],
+                bf.BracketState(2 * states[1].tau, states[1].log_growth, states[1].u),
+            )
+        )
