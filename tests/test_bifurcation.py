@@ -100,3 +100,24 @@ def test_locate_bifurcation_refines_the_crossing():
                 bf.BracketState(2 * states[1].tau, states[1].log_growth, states[1].u),
             )
         )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("beta", "periods"), [(10.0, 10.0), (100.0, 8.0), (1000.0, 8.0)])
+def test_film_on_substrate_wrinkles_as_the_exact_theory(beta, periods):
+    # three cells across the cortex, square cells, core 2 lambda deep graded by 1.25: at
+    # beta = 10 the crossing is 2.4 %, 1.0 %, 0.55 %, 0.22 % below the theory for 2, 3, 4, 6
+    # cells (second order); lambda is the admissible 2L/n nearest the theory
+    exact = fs.wrinkling(beta)
+    pde = film_on_substrate(beta, 3, periods, grading=1.25)
+    states, _ = bf.scan_stability(pde, [0.9 * (exact.growth - 1), 1.1 * (exact.growth - 1)])
+    result = bf.locate_bifurcation(bf.FrozenGrowthPath(pde, *states, count=6))
+    strain = 1 - 1 / (1 + result.tau)  # the film's elastic stretch is 1/G_t = 1/(1 + tau)
+    assert strain == pytest.approx(exact.strain, rel=0.02)
+    assert result.tau == pytest.approx(exact.growth - 1, rel=0.02)
+    assert result.wavelength == pytest.approx(exact.wavelength, rel=0.02)
+    # the next modes are the neighbouring admissible wavenumbers n pi / L
+    length = periods * exact.wavelength
+    for k in result.wavenumbers()[1:3]:
+        n = k * length / np.pi
+        assert n == pytest.approx(round(n), abs=1e-4)

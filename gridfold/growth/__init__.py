@@ -4,6 +4,7 @@ their time integration through py-pde (explicit steppers, or the implicit solver
 
 from .effects import (
     BandImperfection,
+    CortexGrowthNoise,
     CortexGrowthPattern,
     Effect,
     HarmonicPerturbation,
@@ -18,6 +19,7 @@ from .solver import GrowthStepError, ImplicitGrowthSolver, StepRecord
 
 __all__ = [
     "BandImperfection",
+    "CortexGrowthNoise",
     "CortexGrowthPattern",
     "Effect",
     "GrowthLaw",

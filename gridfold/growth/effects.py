@@ -179,3 +179,34 @@ class CortexGrowthPattern(Effect):
 
     def cortex_tangential_growth(self, tau):
         return 1.0 + tau * self._rate
+
+
+@dataclass
+class CortexGrowthNoise(Effect):
+    """A seed that works with an elastic core: cortex G_t = 1 + tau (1 + amplitude xi).
+
+    xi is uniform in [-1, 1], independent per cortex cell, drawn from
+    ``numpy.random.default_rng(seed)`` in cell order (the same field on every run of a grid;
+    cell-wise white noise, so it changes with the resolution). Its variation across the
+    cortex thickness makes small bending moments, which load every wrinkling mode, so a film
+    on an elastic substrate wrinkles at the mode that loses stability first (the growth of
+    eq 9 perturbed like eq 16, with no wavelength of its own). ``amplitude`` must be below 1
+    so that the cortex grows everywhere.
+    """
+
+    type: ClassVar[str] = "cortex_growth_noise"
+    needs_core_growth: ClassVar[bool] = False
+    amplitude: float = 1e-3
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (0 <= self.amplitude < 1):
+            msg = f"cortex_growth_noise.amplitude must be in [0, 1), got {self.amplitude!r}"
+            raise ValueError(msg)
+
+    def bind(self, grid, gamma_g, beta):
+        xi = np.random.default_rng(self.seed).uniform(-1.0, 1.0, grid.n_cells)
+        self._rate = 1.0 + self.amplitude * np.where(grid.cell_material == CORTEX, xi, 0.0)
+
+    def cortex_tangential_growth(self, tau):
+        return 1.0 + tau * self._rate

@@ -51,14 +51,15 @@ class GrowthModel:
         self._targets = [
             e for e in self.effects if type(e).tangential_target is not Effect.tangential_target
         ]
-        self._cortex_pattern = next(
-            (
-                e
-                for e in self.effects
-                if type(e).cortex_tangential_growth is not Effect.cortex_tangential_growth
-            ),
-            None,
-        )
+        patterns = [
+            e
+            for e in self.effects
+            if type(e).cortex_tangential_growth is not Effect.cortex_tangential_growth
+        ]
+        if len(patterns) > 1:
+            msg = f"at most one effect may set the cortex growth, got {[e.type for e in patterns]}"
+            raise ValueError(msg)
+        self._cortex_pattern = patterns[0] if patterns else None
 
     @property
     def stress_scale(self) -> float:

@@ -332,6 +332,18 @@ class CortexGrowthPattern(Effect):
     mode: int = _key("m; on the rectangle θ = 2πx/L, so m waves across the domain", 8, ge=1)
 
 
+@dataclass(frozen=True)
+class CortexGrowthNoise(Effect):
+    """Random cortex growth G_t = 1 + τ(1 + ε ξ), ξ uniform in [-1, 1] per cortex cell."""
+
+    name: ClassVar[str] = "cortex_growth_noise"
+    equation: ClassVar[str] = "eq 9 perturbed"
+    summary: ClassVar[str] = "small random cortex growth rate 1 + ε ξ (seed, elastic core too)"
+    core_growth: ClassVar[bool] = False
+    amplitude: float = _key("ε (0 <= ε < 1)", 1e-3, ge=0, lt=1)
+    seed: int = _key("seed of the random field (numpy default_rng)", 0, ge=0)
+
+
 EFFECTS: dict[str, type[Effect]] = {
     cls.name: cls
     for cls in (
@@ -340,6 +352,7 @@ EFFECTS: dict[str, type[Effect]] = {
         RandomPerturbation,
         TargetStressTracking,
         CortexGrowthPattern,
+        CortexGrowthNoise,
     )
 }
 

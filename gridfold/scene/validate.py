@@ -337,7 +337,8 @@ def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
                 effect["type"],
                 f"acts on the stress-dependent core growth ({cls.equation}), which does not "
                 'apply with growth.core = "elastic"',
-                'growth.core = "stress", or only cortex_growth_pattern with an elastic core',
+                'growth.core = "stress", or only cortex_growth_pattern or cortex_growth_noise '
+                "with an elastic core",
             )
         if "half_width" in effect:
             hw = effect["half_width"]
