@@ -181,10 +181,11 @@ def build_parser() -> argparse.ArgumentParser:
     theory.add_argument("--plot", metavar="FILE", help="draw figure 4a into FILE")
     theory.set_defaults(func=_theory)
 
-    from . import compare, sweep
+    from . import compare, stability_command, sweep
 
     sweep.add_parser(sub)
     compare.add_parser(sub)
+    stability_command.add_parser(sub)
     return parser
 
 
