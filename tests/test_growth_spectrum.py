@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from gridfold.analysis.growth_spectrum import GrowthJacobian, equilibrium_at
+from gridfold.analysis.growth_spectrum import (
+    GrowthJacobian,
+    equilibrium_at,
+    growth_spectrum,
+    modal_growth_rates,
+)
 from gridfold.grids import rectangle_grid
 from gridfold.growth import GrowthLaw, GrowthModel, StressDrivenGrowth
 from gridfold.mechanics import Material, rectangle_conditions
@@ -75,3 +80,23 @@ def test_stability_command_writes_table_and_plot(tmp_path, core):
     values = [r["value"] for r in rows]
     # rates descending (fastest first), eigenvalues ascending
     assert values == sorted(values, reverse=core == "stress")
+
+
+@pytest.mark.slow
+def test_modal_rates_are_the_leading_eigenvalues_of_the_whole_jacobian():
+    # the dense spectrum of J on the whole grid against the mode-by-mode reduction
+    tau = 0.2
+    pde = rectangle(tau=tau)
+    modes = growth_spectrum(pde, tau, count=4, method="dense")
+    length = 2.0
+    numbers = [round(2 * length / m.wavelength) for m in modes]
+    for m, n in zip(modes, numbers, strict=True):
+        assert m.rate > 0 and m.imaginary == 0
+        # Fourier modes of the mirror-plane sides: wavelength 2L/n to the fit's accuracy
+        assert m.wavelength == pytest.approx(2 * length / n, rel=1e-4)
+    modal = modal_growth_rates(pde, tau, numbers)
+    for m, r in zip(modes, modal, strict=True):
+        assert r.leak < 1e-6
+        assert r.rate == pytest.approx(m.rate, rel=1e-6)
+    # pde left as it was: the spectrum restores the growth
+    assert np.allclose(pde.op.growth_t[pde.model.cortex], 1 + tau)

@@ -207,3 +207,67 @@ def equilibrium_at(pde: StressDrivenGrowth, tau: float, log_growth: np.ndarray |
     pde.model.prescribed_growth(float(tau), growth_r, growth_t)
     pde.equilibrate(growth_r, growth_t)
     return pde
+
+
+@dataclass
+class ModalRate:
+    """The fastest rate of one Fourier mode n of the rectangle (k = n pi / L).
+
+    Attributes
+    ----------
+    n : int
+        Mode number: log G ~ cos(n pi (x + L/2) / L) in every cell row.
+    wavenumber : float
+        n pi / L.
+    rate : float
+        Largest real eigenvalue of J restricted to the mode.
+    leak : float
+        ||J B - B J_n|| / ||J B|| for the mode's basis B: 0 when the mode is an invariant
+        subspace of J (the side conditions are mirror planes, so it is up to round-off).
+    """
+
+    n: int
+    wavenumber: float
+    rate: float
+    leak: float
+
+
+def modal_growth_rates(pde: StressDrivenGrowth, tau: float, modes) -> list[ModalRate]:
+    """Growth rates of the rectangle's Fourier modes, mode by mode.
+
+    On the rectangle (sides u_x = 0, sigma_xy = 0: mirror planes) a perturbation
+    dg = a(row) cos(k x'), x' = x + L/2, k = n pi / L, stays in that form under J, so J
+    restricted to mode n is a matrix on the growing rows' (log G_r, log G_t) amplitudes:
+    2 x (core rows) matvecs per mode instead of the whole space. Each basis vector is one
+    row's cosine in one component; the columns are disjoint, and the Galerkin projection
+    J_n = B^T J B (B^T B)^-1 is exact when the leak (reported) vanishes.
+    """
+    grid = pde.grid
+    if not grid.mapping.is_flat:
+        raise ValueError("modal_growth_rates needs the rectangle (a flat grid)")
+    jac = GrowthJacobian(pde, tau)
+    try:
+        x, y = grid.cell_coordinates
+        x, y = x[jac.growing], y[jac.growing]
+        length = float(grid.node_positions[:, 0].max() - grid.node_positions[:, 0].min())
+        x0 = float(grid.node_positions[:, 0].min())
+        rows = np.unique(np.round(y, 12))
+        row_of = np.searchsorted(rows, np.round(y, 12))
+        out = []
+        for n in modes:
+            k = n * np.pi / length
+            shape = np.cos(k * (x - x0))
+            basis = np.zeros((jac.n, 2 * rows.size))
+            for j in range(rows.size):
+                cells = np.flatnonzero(row_of == j)
+                for c in (0, 1):
+                    basis[2 * cells + c, 2 * j + c] = shape[cells]
+            applied = np.column_stack([jac.matvec(b) for b in basis.T])
+            gram = basis.T @ basis
+            reduced = np.linalg.solve(gram, basis.T @ applied)
+            leak = np.linalg.norm(applied - basis @ reduced) / np.linalg.norm(applied)
+            values = np.linalg.eigvals(reduced)
+            out.append(ModalRate(int(n), float(k), float(values.real.max()), float(leak)))
+    finally:
+        jac.restore()
+    return out
