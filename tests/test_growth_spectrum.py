@@ -100,3 +100,22 @@ def test_modal_rates_are_the_leading_eigenvalues_of_the_whole_jacobian():
         assert r.rate == pytest.approx(m.rate, rel=1e-6)
     # pde left as it was: the spectrum restores the growth
     assert np.allclose(pde.op.growth_t[pde.model.cortex], 1 + tau)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tau", [0.1, 0.2])
+def test_modal_rates_against_the_exact_linearized_rectangle(tau):
+    # the same physics solved mode by mode on the continuum (gridfold.linearized.exact);
+    # at 4 cells across the cortex the rates of the leading modes are 1-4.5 % low,
+    # converging at first order from below (3, 4, 6, 8 cells: n = 8 at tau = 0.2 is
+    # 2.5, 1.6, 1.0, 0.7 % low)
+    from gridfold.linearized import exact
+    from gridfold.linearized.model import LinearizedProblem
+
+    pde = rectangle(cells_per_thickness=4, tau=tau)
+    problem = LinearizedProblem(2.5e-3, 1.0, 0.05, 2.0, 1.0, 100.0)
+    for r in modal_growth_rates(pde, tau, [4, 8]):
+        reference = exact.growth_rate(problem, r.wavenumber, tau)
+        assert r.leak < 1e-6
+        assert r.rate == pytest.approx(reference, rel=0.05)
+        assert r.rate < reference  # from below, as the convergence study shows
