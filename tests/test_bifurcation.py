@@ -121,3 +121,28 @@ def test_film_on_substrate_wrinkles_as_the_exact_theory(beta, periods):
     for k in result.wavenumbers()[1:3]:
         n = k * length / np.pi
         assert n == pytest.approx(round(n), abs=1e-4)
+
+
+def test_a_run_reports_the_refined_crossing(tmp_path):
+    # run.stability_every: the monitor refines the first sign change; the run's
+    # tau_bifurcation is the refined crossing, not the linear interpolation of step ends
+    from gridfold.simulation import GrowthSetup, RunSettings, run_growth
+
+    pde = film_on_substrate(10.0, 1, 3.0)
+    tau_exact = fs.wrinkling(10.0).growth - 1
+    states, _ = bf.scan_stability(pde, [0.7 * tau_exact, 1.3 * tau_exact])
+    reference = bf.locate_bifurcation(bf.FrozenGrowthPath(pde, *states, count=3))
+    setup = GrowthSetup(
+        pde.grid, pde.model.material, pde.model.law, [], rectangle_conditions(), 1.0
+    )
+    settings = RunSettings(
+        1.3 * tau_exact,
+        stability_every=1,
+        dt_initial=0.1 * tau_exact,
+        dt_max=0.1 * tau_exact,
+        progress=False,
+        parallel=False,
+    )
+    result = run_growth(setup, settings, tmp_path)
+    assert result.tau_bifurcation == pytest.approx(reference.tau, rel=2e-4)
+    assert result.bifurcation_wavelength == pytest.approx(reference.wavelength, rel=1e-6)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis import fold_amplitude
+from ..analysis.bifurcation import BracketState, FrozenGrowthPath, locate_bifurcation
 from ..analysis.onset import first_passage
 from ..analysis.stability import mode_wavelength, smallest_eigenpair, zero_crossing
 from ..growth import StepRecord, StressDrivenGrowth
@@ -50,10 +51,13 @@ class Stability:
 
     KEYS = ("tau", "eigenvalue", "mode_wavelength")
 
-    def __init__(self, every: int):
+    def __init__(self, every: int, refine: bool = True):
         self.every = int(every)
         self.accepted = 0
         self.rows = {k: [] for k in self.KEYS}
+        self.refine = refine
+        self.refined = None  # the Bifurcation located at the first sign change
+        self._last = None  # (BracketState, eigenvalue) of the last evaluation
 
     def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
         self.accepted += 1
@@ -63,10 +67,33 @@ class Stability:
         wavelength = mode_wavelength(pde.grid, pair.mode)
         for key, value in zip(self.KEYS, (record.tau, pair.value, wavelength), strict=True):
             self.rows[key].append(np.nan if value is None else float(value))
+        if self.refine:
+            self._refine(pde, record.tau, pair.value)
         return None
 
+    def _refine(self, pde: StressDrivenGrowth, tau: float, value: float) -> None:
+        """At the first sign change, locate the crossing between the last two evaluations
+        (:func:`~gridfold.analysis.bifurcation.locate_bifurcation`), leaving the run's
+        state as it was."""
+        growth = np.column_stack([pde.op.growth_r, pde.op.growth_t])
+        state = BracketState(float(tau), np.log(growth), pde.u.copy())
+        last, self._last = self._last, (state, value)
+        if self.refined is not None or last is None or not (last[1] > 0 >= value):
+            return
+        try:
+            self.refined = locate_bifurcation(FrozenGrowthPath(pde, last[0], state))
+        except (ValueError, RuntimeError, np.linalg.LinAlgError):
+            self.refined = None  # the linear estimate stays
+        finally:
+            pde.u = state.u.copy()
+            pde.op.set_growth(growth[:, 0], growth[:, 1])
+
     def bifurcation(self) -> tuple[float | None, float | None]:
-        """(tau where the eigenvalue crosses zero, the mode's wavelength there), or None."""
+        """(tau where the eigenvalue crosses zero, the mode's wavelength there), or None:
+        the refined crossing and the null vector's fitted wavelength when it was located,
+        else the linear interpolation of the step-end eigenvalues."""
+        if self.refined is not None:
+            return self.refined.tau, self.refined.wavelength
         tau = zero_crossing(self.rows["tau"], self.rows["eigenvalue"])
         if tau is None:
             return None, None
