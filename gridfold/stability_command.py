@@ -3,7 +3,8 @@
 At each requested tau the scene's grid is equilibrated in its unfolded state (cortex growth
 of eq 9 or 16, core log G = 0; effects that seed the core are not applied) and linearized:
 with a stress-dependent core (eq 10) the fastest-growing modes of log G
-(:mod:`gridfold.analysis.growth_spectrum`), with an elastic core the modes of
+(:mod:`gridfold.analysis.growth_spectrum`; on the rectangle the rate of every Fourier mode
+n = 1 .. L/(2h), i.e. wavelengths >= 4h), with an elastic core the modes of
 K v = lambda M v nearest zero (:mod:`gridfold.analysis.bifurcation`). It writes
 ``stability.json`` (one row per tau and mode: rate or eigenvalue, wavelength, wavenumber)
 and ``stability.png`` (rate against wavenumber) into ``--out``.
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis.bifurcation import spectrum
-from .analysis.growth_spectrum import equilibrium_at, growth_spectrum
+from .analysis.growth_spectrum import equilibrium_at, growth_spectrum, modal_growth_rates
 from .growth import GrowthModel, StressDrivenGrowth
 from .io.atomic import write_json_atomic
 from .scene import SceneError, load_scene
@@ -34,7 +35,14 @@ def spectrum_rows(scene, taus, count: int = 6) -> list[dict]:
     rows = []
     for tau in taus:
         equilibrium_at(pde, tau)
-        if model.growing.any():
+        if model.growing.any() and setup.grid.mapping.is_flat:
+            # the rectangle: every Fourier mode n = 1 .. 2L/(4h) (wavelengths >= 4h)
+            length = float(np.ptp(setup.grid.node_positions[:, 0]))
+            numbers = range(1, max(2, int(length / (2 * h) + 1e-9)) + 1)
+            rates = modal_growth_rates(pde, tau, numbers)
+            modes = [(r.rate, 2 * np.pi / r.wavenumber) for r in rates]
+            kind = "growth_rate"
+        elif model.growing.any():
             modes = [(m.rate, m.wavelength) for m in growth_spectrum(pde, tau, count)]
             kind = "growth_rate"
         else:
@@ -107,7 +115,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     parser = sub.add_parser("stability", help="growth-rate spectrum / critical modes at tau")
     parser.add_argument("scene", help="a scene file or a built-in name")
     parser.add_argument("--tau", type=float, nargs="+", required=True, help="tau values")
-    parser.add_argument("--count", type=int, default=6, help="modes per tau (default 6)")
+    parser.add_argument(
+        "--count", type=int, default=6, help="modes per tau on curved grids or elastic cores"
+    )
     parser.add_argument("--out", default="stability", help="output folder")
     parser.add_argument(
         "--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override"

@@ -74,12 +74,16 @@ def test_stability_command_writes_table_and_plot(tmp_path, core):
     assert main(["stability", str(scene), "--tau", "0.2", "--count", "3", "--out", str(out)]) == 0
     rows = json.loads((out / "stability.json").read_text())["rows"]
     assert (out / "stability.png").stat().st_size > 0
-    assert [r["rank"] for r in rows] == [0, 1, 2]
     kind = "growth_rate" if core == "stress" else "tangent_eigenvalue"
     assert all(r["kind"] == kind and r["tau"] == 0.2 for r in rows)
     values = [r["value"] for r in rows]
-    # rates descending (fastest first), eigenvalues ascending
-    assert values == sorted(values, reverse=core == "stress")
+    if core == "stress":
+        # the rectangle: one row per Fourier mode n = 1 .. L/(2h) = 6, wavelength 2L/n
+        assert [r["rank"] for r in rows] == list(range(6))
+        assert [r["wavelength"] for r in rows] == pytest.approx([1.2 / n for n in range(1, 7)])
+    else:
+        assert [r["rank"] for r in rows] == [0, 1, 2]
+        assert values == sorted(values)  # eigenvalues nearest zero, ascending
 
 
 @pytest.mark.slow
