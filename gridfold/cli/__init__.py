@@ -2,7 +2,7 @@
 
 ``gridfold run [SCENE | NAME] [--out DIR] [--set key=value ...]``, ``gridfold run --resume
 DIR``, ``gridfold scenes``, ``gridfold show NAME``, ``gridfold theory --beta B --gamma-g G``,
-``gridfold sweep ...``, ``gridfold compare ...``.
+``gridfold sweep ...``, ``gridfold compare ...``, ``gridfold stability SCENE --tau ...``.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .._version import __version__
-from . import compare, run, scenes, sweep, theory
+from . import compare, run, scenes, stability, sweep, theory
 from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
 
 __all__ = ["DEFAULT_SCENE", "RUNS_FOLDER", "build_parser", "fail", "main", "scene_name"]
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     theory.add_parser(sub)
     sweep.add_parser(sub)
     compare.add_parser(sub)
+    stability.add_parser(sub)
     return parser
 
 

@@ -40,6 +40,11 @@ def write_npz_atomic(path, **arrays) -> Path:
     return _atomic(path, lambda handle: np.savez_compressed(handle, **arrays))
 
 
+def write_figure_atomic(path, figure, **savefig_kwargs) -> Path:
+    """Save a matplotlib ``figure`` as PNG to ``path`` atomically."""
+    return _atomic(path, lambda handle: figure.savefig(handle, format="png", **savefig_kwargs))
+
+
 def write_text_atomic(path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     data = text.encode()

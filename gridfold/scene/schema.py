@@ -320,6 +320,7 @@ HarmonicPerturbation = EFFECTS["harmonic_perturbation"]
 RandomPerturbation = EFFECTS["random_perturbation"]
 TargetStressTracking = EFFECTS["target_stress_tracking"]
 CortexGrowthPattern = EFFECTS["cortex_growth_pattern"]
+CortexGrowthNoise = EFFECTS["cortex_growth_noise"]
 
 #: The time steppers (names in py-pde's solver registry, see gridfold.simulation.runner) and
 #: the sparse direct solvers (gridfold.mechanics.LinearSolver's registry).
