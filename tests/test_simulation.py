@@ -130,7 +130,7 @@ def test_a_run_that_fails_midway_stores_its_last_converged_state(
     setup = GrowthSetup(
         grid, Material(1.0, 100.0), GrowthLaw(2.5e-3), [], rectangle_conditions(), 0.05
     )
-    settings = RunSettings(0.5, progress=False, dt_initial=0.01, dt_min=1e-3)
+    settings = RunSettings(0.5, progress=False, dt_initial=0.01, dt_min=1e-3, snap="off")
     result = run_growth(setup, settings, tmp_path / "fail")
     assert not result.converged and "dt_min" in result.stop_reason
     assert 0 < result.tau_final < 0.5
@@ -156,7 +156,7 @@ def test_failed_run_is_reported_and_keeps_the_last_good_state(tmp_path):
         rectangle_conditions(),
         0.05,
     )
-    settings = RunSettings(0.05, progress=False, newton_tol=1e-30, dt_initial=0.01)
+    settings = RunSettings(0.05, progress=False, newton_tol=1e-30, dt_initial=0.01, snap="off")
     result = run_growth(setup, settings, tmp_path / "fail")
     assert not result.converged
     assert "dt_min" in result.stop_reason or "Newton" in result.stop_reason

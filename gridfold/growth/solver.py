@@ -12,6 +12,7 @@ from pde.trackers.base import FinishedSimulation
 from ..mechanics import ConvergenceError
 from .implicit import ImplicitGrowthStep
 from .pde import StressDrivenGrowth
+from .snap import SnapRecord, SnapStep
 
 
 @dataclass
@@ -22,6 +23,7 @@ class StepRecord:
     dtau: float
     newton_iterations: int
     error: float
+    snap: SnapRecord | None = None
 
 
 class GrowthStepError(RuntimeError):
@@ -43,7 +45,9 @@ class ImplicitGrowthSolver(SolverBase):
     the next step is dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``.
     A step whose Newton solve fails is cut by 4. A step that would have to be cut below
     ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
-    elastic snap or a crease the rates diverge and no step size is accurate. Steps land on
+    elastic snap or a crease the rates diverge and no step size is accurate. With a
+    ``snap`` (:class:`~gridfold.growth.snap.SnapStep`) a step that would be cut below
+    ``snap.below`` is taken as a snap step instead, and stepping resumes after it. Steps land on
     the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
     Controller's interrupt times.
 
@@ -67,6 +71,7 @@ class ImplicitGrowthSolver(SolverBase):
         monitors: Sequence[Callable] = (),
         viscosity: float = 0.0,
         viscous_length: float = 1.0,
+        snap: SnapStep | None = None,
     ):
         super().__init__(pde, backend=backend)
         if not tolerance > 0:
@@ -78,6 +83,7 @@ class ImplicitGrowthSolver(SolverBase):
         self.monitors = list(monitors)
         self.viscosity = viscosity
         self.viscous_length = viscous_length
+        self.snap = snap
         self._rate = None  # d log G / dtau at the end of the last step, and its tau
         self.last_accepted = None  # (tau, log G, d log G / dtau) of the last accepted step
 
@@ -102,6 +108,30 @@ class ImplicitGrowthSolver(SolverBase):
             report.factorizations += first.report.factorizations
             return u_new, report
 
+    def _snap_step(self, problem, g, t, h, t_end, accepted):
+        """A snap step over ``h`` from the accepted (g, t), taken as an accepted step (the
+        viscous window stops at ``t_end`` or the next breakpoint): (t, g, rate, stop reason
+        of the monitors)."""
+        pde = self.pde
+        breakpoints = np.array(pde.model.breakpoints())
+        t_limit = min([t_end, *breakpoints[breakpoints > t + 1e-14]])
+        t_new, g_new, u_new, record, (iterations, factorizations) = self.snap(
+            pde, problem, g, t, h, t_limit
+        )
+        self.info["snaps"] += 1
+        self.info["newton_iterations"] += iterations
+        self.info["factorizations"] += factorizations
+        pde.newton.forget_factorization()
+        pde.velocity = np.zeros_like(pde.u)  # no predictor across a jump
+        pde.u = u_new
+        growth_r, growth_t = np.exp(g_new[:, 0]), np.exp(g_new[:, 1])
+        pde.op.set_growth(growth_r, growth_t)
+        rate = pde.log_growth_rate(growth_r, growth_t, t_new, include_sources=False)
+        self.last_accepted = (t_new, g_new, rate)
+        self.info["dt_current"] = max(h, self.snap.below)
+        stop_reason = accepted(StepRecord(t_new, record.dtau, record.iterations, 0.0, record))
+        return t_new, g_new, rate, stop_reason
+
     def make_stepper(self, state, dt=None):
         self._select_backend(state)
         pde = self.pde
@@ -118,6 +148,7 @@ class ImplicitGrowthSolver(SolverBase):
             newton_iterations=0,
             factorizations=0,
             equilibrium_solves=0,
+            snaps=0,
         )
         n_cells = pde.grid.n_cells
         shape = state.data.shape
@@ -134,6 +165,12 @@ class ImplicitGrowthSolver(SolverBase):
                 self.info["equilibrium_solves"] += 1
                 rate = pde.log_growth_rate(growth_r, growth_t, t, include_sources=False)
             stop_reason = None
+
+            def accepted(record):
+                self.info["steps"] += 1
+                reasons = [monitor(pde, record) for monitor in self.monitors]
+                return next((r for r in reasons if r), None)
+
             while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
                 h_opt = self.info["dt_current"]
                 h = min(h_opt, t_end - t)
@@ -149,6 +186,9 @@ class ImplicitGrowthSolver(SolverBase):
                     self.info["newton_iterations"] += err.report.iterations
                     self.info["factorizations"] += err.report.factorizations
                     self.info["dt_current"] = h / 4
+                    if self.snap is not None and h / 4 < self.snap.below:
+                        t, g, rate, stop_reason = self._snap_step(problem, g, t, h, t_end, accepted)
+                        continue
                     if h / 4 < self.dt_min:
                         msg = (
                             f"implicit growth step fell below dt_min={self.dt_min:g} at "
@@ -172,6 +212,9 @@ class ImplicitGrowthSolver(SolverBase):
                 factor = min(2.0, max(0.2, 0.9 * np.sqrt(self.tolerance / max(error, 1e-300))))
                 if error > self.tolerance:
                     self.info["rejected"] += 1
+                    if self.snap is not None and h * factor < self.snap.below:
+                        t, g, rate, stop_reason = self._snap_step(problem, g, t, h, t_end, accepted)
+                        continue
                     if h * factor < self.dt_min:
                         # the rates blow up: an elastic snap or a crease, not a step problem
                         msg = (
@@ -186,14 +229,10 @@ class ImplicitGrowthSolver(SolverBase):
                 pde.u = u_new
                 g, rate, t = g_new, rate_new, t + h
                 self.last_accepted = (t, g, rate)
-                self.info["steps"] += 1
                 # a step cut short (interrupt, breakpoint) may shrink but not grow dt
                 grown = h * factor if h >= h_opt * (1 - 1e-12) else min(h_opt, h * factor)
                 self.info["dt_current"] = min(self.dt_max, max(grown, self.dt_min))
-                record = StepRecord(t, h, report.iterations, error)
-                for monitor in self.monitors:
-                    reason = monitor(pde, record)
-                    stop_reason = stop_reason or reason
+                stop_reason = accepted(StepRecord(t, h, report.iterations, error))
             self._rate = (t, rate)
             pde.op.set_growth(np.exp(g[:, 0]), np.exp(g[:, 1]))
             field.data[...] = np.exp(g).T.reshape(shape)

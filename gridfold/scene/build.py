@@ -89,6 +89,9 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         newton_tol=solver.newton_tol,
         reuse_factorization=solver.reuse_factorization,
         viscosity=solver.viscosity,
+        snap=solver.snap,
+        snap_below=solver.snap_below,
+        snap_viscosity=solver.snap_viscosity,
         linear_solver=solver.linear_solver,
     )
     return setup, settings

@@ -364,7 +364,8 @@ class Solver:
     dt_max: float = _key("largest step in τ", 0.05, gt=0)
     dt_min: float = _key(
         "smallest step in τ: a step that would have to be cut below it ends the run, keeping "
-        "the last converged state (an elastic snap or crease, see solver.viscosity)",
+        'the last converged state (with solver.snap = "off"; otherwise a snap step is '
+        "taken below solver.snap_below)",
         1e-6,
         gt=0,
     )
@@ -380,6 +381,16 @@ class Solver:
         "the size of the cortex thickness",
         0.0,
         ge=0,
+    )
+    snap: Literal["minimize", "viscous", "off"] = _key(
+        "how a snap or crease is passed where the step would fall below solver.snap_below: "
+        "minimize the energy at the growth of the step end, or a viscous drag switched on "
+        "for the snap only; off: the run stops there (docs/snap-through.md)",
+        "minimize",
+    )
+    snap_below: float = _key("step in τ below which a snap step is taken", 1e-4, gt=0)
+    snap_viscosity: float = _key(
+        'drag of solver.snap = "viscous" (as solver.viscosity, for the snap only)', 1e-3, gt=0
     )
     linear_solver: Literal["superlu", "pardiso"] = _key("sparse direct solver", "superlu")
 

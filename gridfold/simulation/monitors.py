@@ -17,7 +17,8 @@ HISTORY_KEYS = ("tau", "dtau", "newton_iterations", "fold_amplitude", "error")
 
 @dataclass
 class History:
-    """One row per accepted step; fold amplitude in cortex thicknesses."""
+    """One row per accepted step; fold amplitude in cortex thicknesses. A snap step
+    (:class:`~gridfold.growth.snap.SnapRecord`) adds a row to the ``snap_*`` lists."""
 
     cortex_thickness: float
     stop_fold_amplitude: float | None = None
@@ -31,6 +32,9 @@ class History:
             strict=True,
         ):
             self.rows[key].append(float(value))
+        if getattr(record, "snap", None) is not None:  # one row per snap, prefixed snap_
+            for key, value in record.snap.row().items():
+                self.rows.setdefault(f"snap_{key}", []).append(value)
         if self.stop_fold_amplitude is not None and amplitude >= self.stop_fold_amplitude:
             return (
                 f"fold amplitude {amplitude:.3g} h reached stop_fold_amplitude "
@@ -42,6 +46,10 @@ class History:
         """First tau at which the fold amplitude passes ``threshold`` (in h), linearly
         interpolated between steps; None if it never does."""
         return first_passage(self.rows["tau"], self.rows["fold_amplitude"], threshold)
+
+    @property
+    def n_snaps(self) -> int:
+        return len(self.rows.get("snap_tau", ()))
 
 
 class Stability:

@@ -15,6 +15,7 @@ from pde import Controller
 from .. import __version__
 from ..grids import MaterialGrid
 from ..growth import Effect, GrowthLaw, GrowthModel, ImplicitGrowthSolver, StressDrivenGrowth
+from ..growth.snap import SNAP_MODES, SnapStep
 from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
@@ -65,6 +66,13 @@ class RunSettings:
     viscosity : float
         Viscous regularisation of the implicit steps (0: none; see
         :class:`~gridfold.growth.implicit.ImplicitGrowthStep`), in tau per cortex thickness.
+    snap : {"minimize", "viscous", "off"}
+        How the implicit stepper passes a snap or a crease (:mod:`gridfold.growth.snap`);
+        "off": the run stops there with a GrowthStepError.
+    snap_below : float
+        A step that would be cut below this is taken as a snap step.
+    snap_viscosity : float
+        The drag of the ``"viscous"`` snap, switched on for the snap only.
     newton_tol : float
         Relative residual tolerance of the equilibrium solves.
     reuse_factorization : bool
@@ -89,6 +97,9 @@ class RunSettings:
     checkpoint_every: int = 10
     stability_every: int = 0
     viscosity: float = 0.0
+    snap: str = "minimize"
+    snap_below: float = 1e-4
+    snap_viscosity: float = 1e-3
     parallel: bool = True
     newton_tol: float = 1e-9
     reuse_factorization: bool = True
@@ -101,6 +112,9 @@ class RunSettings:
             raise ValueError(msg)
         if not self.tau_end > 0:
             msg = f"tau_end must be > 0, got {self.tau_end!r}"
+            raise ValueError(msg)
+        if self.snap not in SNAP_MODES:
+            msg = f"snap must be one of {SNAP_MODES}, got {self.snap!r}"
             raise ValueError(msg)
         self.snapshots = tuple(sorted(float(t) for t in self.snapshots))
 
@@ -226,6 +240,15 @@ def run_growth(
             dt_min=settings.dt_min,
             viscosity=settings.viscosity,
             viscous_length=setup.cortex_thickness,
+            snap=None
+            if settings.snap == "off"
+            else SnapStep(
+                settings.snap,
+                settings.snap_below,
+                settings.newton_tol,
+                settings.snap_viscosity,
+                setup.cortex_thickness,
+            ),
         )
         if checkpoint is not None:
             solver.restore(checkpoint.tau, checkpoint.rate)
@@ -314,6 +337,7 @@ def run_growth(
         positions=eq.positions(),
     )
     write_json_atomic(
-        out_dir / "history.json", {"gridfold_version": __version__, **result.to_dict()}
+        out_dir / "history.json",
+        {"gridfold_version": __version__, "snap_mode": settings.snap, **result.to_dict()},
     )
     return result

@@ -108,6 +108,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "n_factorizations": result.counters.get("factorizations"),
         "n_steps": result.counters.get("steps"),
         "n_rejected_steps": result.counters.get("rejected"),
+        "n_snaps": len(result.history.get("snap_tau", ())),
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
     }
