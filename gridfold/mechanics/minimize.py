@@ -6,18 +6,21 @@ negative eigenvalues, and Newton's method (:class:`~gridfold.mechanics.NewtonSol
 converge to the saddle or not at all. :class:`EnergyMinimizer` only ever goes downhill in E:
 
 1. Modified Hessian. ``K + s D`` with ``D = |diag K|`` (Jacobi scaling, so that the shift
-   acts alike on fine and coarse cells) is factorised with the smallest shift
-   ``s in {0, s_0, 4 s_0, ...}`` for which it is positive definite. Positive definiteness is
-   read off the factorisation: SuperLU with diagonal pivoting only (``diag_pivot_thresh = 0``,
-   symmetric mode, the grid's symmetric fill-reducing order) computes ``P A P^T = L U`` with
-   ``U = D_U L^T``, so by Sylvester's law of inertia A is positive definite exactly when every
-   pivot ``diag U`` is positive (and no off-diagonal pivot was taken).
+   acts alike on fine and coarse cells) is factorised with the smallest shift of the sequence
+   ``0, s_0, 4 s_0, ...`` (searched from a quarter of the last shift) for which it is
+   positive definite. Positive definiteness is read off the factorisation: SuperLU with
+   diagonal pivoting only (``diag_pivot_thresh = 0``, symmetric mode, the grid's symmetric
+   fill-reducing order) computes ``P A P^T = L U`` with ``U = D_U L^T``, so by Sylvester's
+   law of inertia A is positive definite exactly when every pivot ``diag U`` is positive
+   (and no off-diagonal pivot was taken).
 2. Negative curvature. When ``s > 0`` the eigenvector v of the most negative eigenvalue
    of ``K v = lambda D v`` is found by shift-invert Lanczos around ``-s`` with that same
    factorisation (``scipy.sparse.linalg.eigsh``), oriented downhill (``R . v <= 0``) and added
    to the step with a length of a fraction of a cell. This nudge leaves a saddle (where the
    gradient R vanishes and the modified Newton step with it).
-3. Line search on the energy: backtracking until the Armijo condition
+3. Step radius and line search. The step is scaled to at most a radius (max norm, a few
+   cells, doubled after whole steps that the quadratic model predicted well, cut after
+   backtracking), then halved until the Armijo condition
    ``E(u + a p) <= E(u) + 1e-4 a R . p`` holds, from the largest admissible fraction of the
    step (the problem's optional ``max_step_fraction(u, step)`` hook, e.g. a collision-free
    bound of a contact barrier). Near the minimum, where the energy difference is below its
@@ -62,6 +65,8 @@ class ShiftedFactorization:
         self.ordering = np.arange(matrix.shape[0]) if ordering is None else ordering
         a = matrix.tocsr()
         self.permuted = sp.csc_matrix(a[self.ordering][:, self.ordering])
+        self.scale = np.abs(self.permuted.diagonal())  # D, in the permuted numbering
+        self.scale[self.scale == 0] = 1.0
         self.lu = None
 
     def factorize(self, shift_matrix: sp.dia_matrix | None) -> bool:
@@ -111,8 +116,15 @@ class EnergyMinimizer:
     nudge_length : float
         Length of the negative-curvature nudge, in smallest cell sizes (max norm).
     max_step_length : float
-        Longest step, in smallest cell sizes (max norm): longer modified-Newton steps are
-        scaled down before the line search.
+        First step radius, in smallest cell sizes (max norm): longer modified-Newton steps
+        are scaled down to the radius before the line search. The radius doubles (up to
+        ``max_radius``) after a whole step whose energy drop is at least half the quadratic
+        model's, and shrinks to the step taken after a backtracking one.
+    max_radius : float
+        Largest step radius, in smallest cell sizes.
+    tight_shift : bool
+        Refactorise with the shift just past the most negative eigenvalue (1.25 |lambda|)
+        when the shift search overshot it by more than 2x.
     """
 
     residual_tol: float = 1e-9
@@ -121,6 +133,8 @@ class EnergyMinimizer:
     shift_initial: float = 1e-3
     nudge_length: float = 0.25
     max_step_length: float = 4.0
+    tight_shift: bool = False
+    max_radius: float = 64.0
 
     def minimize(self, problem, u0: np.ndarray) -> tuple[np.ndarray, MinimizeReport]:
         """A local minimiser of the energy, reached from ``u0`` (not modified) downhill.
@@ -146,6 +160,7 @@ class EnergyMinimizer:
         ordering = getattr(problem, "fill_reducing_ordering", None)
         cell = problem.min_cell_size
         shift = 0.0
+        radius = self.max_step_length * cell
         for iteration in range(1, self.max_iterations + 1):
             report.iterations = iteration
             t0 = time.perf_counter()
@@ -153,11 +168,21 @@ class EnergyMinimizer:
             report.time_assembly += time.perf_counter() - t0
             t0 = time.perf_counter()
             factor, shift, scale = self._factorize(matrix, ordering, shift, report)
-            step = -factor.solve(residual)
             if shift > 0:
                 report.indefinite_iterations += 1
                 value, mode = self._most_negative_mode(matrix, scale, shift, factor)
                 report.smallest_eigenvalues.append(value)
+                # the shift search overshoots by up to 4x: shift to just past -lambda_min,
+                # so that the step follows the negative curvature (a trust-region step)
+                tight = 1.25 * -value
+                if self.tight_shift and value < 0 and tight < 0.5 * shift:
+                    report.factorizations += 1
+                    if factor.factorize(sp.diags(tight * factor.scale)):
+                        shift = report.shifts[-1] = tight
+                    else:
+                        factor.factorize(sp.diags(shift * factor.scale))
+            step = -factor.solve(residual)
+            if shift > 0:
                 if value < 0:
                     if residual @ mode > 0:
                         mode = -mode
@@ -168,11 +193,18 @@ class EnergyMinimizer:
                 break
             report.time_linear_solve += time.perf_counter() - t0
             longest = float(np.max(np.abs(step)))
-            if longest > self.max_step_length * cell:
-                step *= self.max_step_length * cell / longest
+            capped = longest > radius
+            if capped:
+                step *= radius / longest
+            predicted = -float(residual @ step + 0.5 * step @ (matrix @ step))
+            energy_old = energy
             u, energy, residual, norm, alpha = self._line_search(
                 problem, u, energy, residual, norm, step, shift == 0, report, iteration
             )
+            if alpha < 1:
+                radius = max(alpha * min(longest, radius), 0.25 * cell)
+            elif capped and energy_old - energy >= 0.5 * predicted:
+                radius = min(2 * radius, self.max_radius * cell)
             report.step_lengths.append(alpha)
             report.increment_norm = float(np.max(np.abs(alpha * step)))
             report.residual_norms.append(norm)
@@ -188,26 +220,20 @@ class EnergyMinimizer:
 
     def _factorize(self, matrix, ordering, shift, report):
         """The factorisation of K + s D with the smallest positive definite s of the
-        sequence 0, s_0, 4 s_0, ... (starting a quarter below the last one)."""
+        sequence 0, s_0, 4 s_0, ..., tried from a quarter of the last one (0 if that is below
+        s_0), so that a Hessian that stays indefinite over iterations costs one or two
+        factorisations each."""
         factor = ShiftedFactorization(matrix, ordering)
-        scale = np.abs(factor.permuted.diagonal())
-        scale[scale == 0] = 1.0
-        trial = 0.0
-        candidates = [0.0] if shift == 0 else [0.0, shift / 4]
-        for trial in candidates:
+        scale = factor.scale
+        trial = shift / 4 if shift / 4 >= self.shift_initial else 0.0
+        while True:
             report.factorizations += 1
             if factor.factorize(None if trial == 0 else sp.diags(trial * scale)):
                 break
-        else:
-            trial = max(self.shift_initial, shift / 4)
-            while True:
-                trial *= 4
-                report.factorizations += 1
-                if factor.factorize(sp.diags(trial * scale)):
-                    break
-                if trial > 1e12:
-                    msg = "no positive definite shift of the Hessian found"
-                    raise ConvergenceError(msg, report)
+            trial = self.shift_initial if trial == 0 else 4 * trial
+            if trial > 1e12:
+                msg = "no positive definite shift of the Hessian found"
+                raise ConvergenceError(msg, report)
         report.shifts.append(trial)
         unpermuted = np.empty_like(scale)
         unpermuted[factor.ordering] = scale
