@@ -17,7 +17,7 @@ from gridfold.simulation.runner import GrowthSetup, RunSettings, run_growth
 def test_snap_step_rejects_unknown_mode():
     with pytest.raises(ValueError, match="snap mode must be one of"):
         SnapStep("jump")
-    with pytest.raises(ValueError, match="snap mode must be one of"):
+    with pytest.raises(ValueError, match="snap must be one of"):
         RunSettings(1.0, snap="jump")
 
 
