@@ -54,7 +54,7 @@ def test_noise_perturbs_only_the_cortex_and_is_reproducible():
     zeros = np.zeros(grid.n_cells)
     _, rate_t = model.growth_rate(0.1, zeros, zeros, np.ones(grid.n_cells), np.ones(grid.n_cells))
     assert np.allclose(rate_t[cortex], (g - 1) / 0.1) and not rate_t[~cortex].any()
-    assert Effect.from_dict({"type": "cortex_growth_noise"}).amplitude == 1e-3
+    assert Effect.registry["cortex_growth_noise"]().amplitude == 1e-3
 
 
 def test_noise_rejects_bad_input():

@@ -12,6 +12,7 @@ from pde.trackers.base import FinishedSimulation
 from ..mechanics import ConvergenceError
 from .implicit import ImplicitGrowthStep
 from .pde import StressDrivenGrowth
+from .snap import SnapRecord, SnapStep
 
 
 @dataclass
@@ -22,6 +23,7 @@ class StepRecord:
     dtau: float
     newton_iterations: int
     error: float
+    snap: SnapRecord | None = None
 
 
 class GrowthStepError(RuntimeError):
@@ -109,7 +111,9 @@ class ImplicitGrowthSolver(SolverBase):
     dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``. A step whose Newton
     solve fails is cut by 4. A step that would have to be cut below
     ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
-    elastic snap or a crease the rates diverge and no step size is accurate. Steps land on
+    elastic snap or a crease the rates diverge and no step size is accurate. With a
+    ``snap`` (:class:`~gridfold.growth.snap.SnapStep`) a step that would be cut below
+    ``snap.below`` is taken as a snap step instead, and stepping resumes after it. Steps land on
     the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
     Controller's interrupt times.
 
@@ -133,6 +137,7 @@ class ImplicitGrowthSolver(SolverBase):
         monitors: Sequence[Callable] = (),
         viscosity: float = 0.0,
         viscous_length: float = 1.0,
+        snap: SnapStep | None = None,
     ):
         super().__init__(pde, backend=backend)
         if not tolerance > 0:
@@ -144,6 +149,7 @@ class ImplicitGrowthSolver(SolverBase):
         self.monitors = list(monitors)
         self.viscosity = viscosity
         self.viscous_length = viscous_length
+        self.snap = snap
         self._rate = None  # d log G / dtau at the end of the last step, and its tau
         self.last_accepted = None  # (tau, log G, d log G / dtau) of the last accepted step
 
@@ -183,6 +189,30 @@ class ImplicitGrowthSolver(SolverBase):
             rate[:, 0] -= problem.source_increment / np.exp(log_growth_new[:, 0]) / dtau
         return rate
 
+    def _snap_step(self, problem, log_growth, t, dtau, t_end, accepted):
+        """A snap step over ``dtau`` from the accepted (log_growth, t), taken as an accepted
+        step (the viscous window stops at ``t_end`` or the next breakpoint): (t, log_growth,
+        rate, stop reason of the monitors)."""
+        pde = self.pde
+        breakpoints = np.array(pde.model.breakpoints())
+        t_limit = min([t_end, *breakpoints[breakpoints > t + 1e-14]])
+        t_new, g_new, u_new, record, (iterations, factorizations) = self.snap(
+            pde, problem, log_growth, t, dtau, t_limit
+        )
+        self.info["snaps"] += 1
+        self.info["newton_iterations"] += iterations
+        self.info["factorizations"] += factorizations
+        pde.newton.forget_factorization()
+        pde.velocity = np.zeros_like(pde.u)  # no predictor across a jump
+        pde.u = u_new
+        growth_r, growth_t = np.exp(g_new[:, 0]), np.exp(g_new[:, 1])
+        pde.op.set_growth(growth_r, growth_t)
+        rate = pde.log_growth_rate(growth_r, growth_t, t_new, include_sources=False)
+        self.last_accepted = (t_new, g_new, rate)
+        self.info["dt_current"] = max(dtau, self.snap.below)
+        stop_reason = accepted(StepRecord(t_new, record.dtau, record.iterations, 0.0, record))
+        return t_new, g_new, rate, stop_reason
+
     def make_stepper(self, state, dt=None):
         self._select_backend(state)
         pde = self.pde
@@ -200,6 +230,7 @@ class ImplicitGrowthSolver(SolverBase):
             newton_iterations=0,
             factorizations=0,
             equilibrium_solves=0,
+            snaps=0,
         )
         n_cells = pde.grid.n_cells
         shape = state.data.shape
@@ -216,6 +247,12 @@ class ImplicitGrowthSolver(SolverBase):
                 self.info["equilibrium_solves"] += 1
                 rate = pde.log_growth_rate(growth_r, growth_t, t, include_sources=False)
             stop_reason = None
+
+            def accepted(record):
+                self.info["steps"] += 1
+                reasons = [monitor(pde, record) for monitor in self.monitors]
+                return next((r for r in reasons if r), None)
+
             while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
                 dtau_planned = self.info["dt_current"]
                 dtau = min(dtau_planned, t_end - t)
@@ -231,6 +268,11 @@ class ImplicitGrowthSolver(SolverBase):
                     self.info["newton_iterations"] += err.report.iterations
                     self.info["factorizations"] += err.report.factorizations
                     self.info["dt_current"] = law.after_failure(dtau)
+                    if self.snap is not None and self.info["dt_current"] < self.snap.below:
+                        t, log_growth, rate, stop_reason = self._snap_step(
+                            problem, log_growth, t, dtau, t_end, accepted
+                        )
+                        continue
                     if self.info["dt_current"] < law.dt_min:
                         msg = (
                             f"implicit growth step fell below dt_min={law.dt_min:g} at "
@@ -246,12 +288,17 @@ class ImplicitGrowthSolver(SolverBase):
                 factor = law.factor(error)
                 if not law.accepts(error):
                     self.info["rejected"] += 1
+                    if self.snap is not None and dtau * factor < self.snap.below:
+                        t, log_growth, rate, stop_reason = self._snap_step(
+                            problem, log_growth, t, dtau, t_end, accepted
+                        )
+                        continue
                     if dtau * factor < law.dt_min:
                         # the rates blow up: an elastic snap or a crease, not a step problem
                         msg = (
                             f"the step needed for tolerance {law.tolerance:g} fell below "
                             f"dt_min={law.dt_min:g} at tau={t:.6g} (d log G/dtau is blowing "
-                            "up: an elastic snap or a crease; solver.viscosity regularises it)"
+                            "up: an elastic snap or a crease; solver.snap passes it)"
                         )
                         raise GrowthStepError(msg)
                     self.info["dt_current"] = dtau * factor
@@ -260,12 +307,8 @@ class ImplicitGrowthSolver(SolverBase):
                 pde.u = u_new
                 log_growth, rate, t = log_growth_new, rate_new, t + dtau
                 self.last_accepted = (t, log_growth, rate)
-                self.info["steps"] += 1
                 self.info["dt_current"] = law.after_acceptance(dtau, dtau_planned, factor)
-                record = StepRecord(t, dtau, report.iterations, error)
-                for monitor in self.monitors:
-                    reason = monitor(pde, record)
-                    stop_reason = stop_reason or reason
+                stop_reason = accepted(StepRecord(t, dtau, report.iterations, error))
             self._rate = (t, rate)
             pde.op.set_growth(np.exp(log_growth[:, 0]), np.exp(log_growth[:, 1]))
             field.data[...] = np.exp(log_growth).T.reshape(shape)

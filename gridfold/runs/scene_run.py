@@ -113,6 +113,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "contact": scene.contact.enabled,
         "contact_pairs": result.contact.get("contact_pairs") if scene.contact.enabled else None,
         "min_gap": result.contact.get("min_gap") if scene.contact.enabled else None,
+        "n_snaps": len(result.history.get("snap_tau", ())),
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
     }
