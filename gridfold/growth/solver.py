@@ -112,8 +112,9 @@ class ImplicitGrowthSolver(SolverBase):
     solve fails is cut by 4. A step that would have to be cut below
     ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
     elastic snap or a crease the rates diverge and no step size is accurate. With a
-    ``snap`` (:class:`~gridfold.growth.snap.SnapStep`) a step that would be cut below
-    ``snap.below`` is taken as a snap step instead, and stepping resumes after it. Steps land on
+    ``snap`` (:class:`~gridfold.growth.snap.SnapStep`) a failed solve that would cut the step
+    below ``snap.below``, or an error estimate that demands a step below ``dt_min``, is taken
+    as a snap step instead, and stepping resumes after it. Steps land on
     the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
     Controller's interrupt times.
 
@@ -288,7 +289,11 @@ class ImplicitGrowthSolver(SolverBase):
                 factor = law.factor(error)
                 if not law.accepts(error):
                     self.info["rejected"] += 1
-                    if self.snap is not None and dtau * factor < self.snap.below:
+                    # only below dt_min: in the stiff regime (small Gamma_G) a rate transient
+                    # (the end of an imperfection) legitimately needs steps below snap.below,
+                    # and freezing growth there would be wrong; a limit point shows itself as
+                    # failed solves (above) or as a demanded step that keeps shrinking
+                    if self.snap is not None and dtau * factor < law.dt_min:
                         t, log_growth, rate, stop_reason = self._snap_step(
                             problem, log_growth, t, dtau, t_end, accepted
                         )

@@ -370,7 +370,12 @@ class Solver:
         "for the snap only; off: the run stops there (docs/snap-through.md)",
         "minimize",
     )
-    snap_below: float = _key("step in τ below which a snap step is taken", 1e-4, gt=0)
+    snap_below: float = _key(
+        "step in τ below which a failed solve becomes a snap step (a step limited by the "
+        "error estimate snaps only below solver.dt_min)",
+        1e-4,
+        gt=0,
+    )
     snap_viscosity: float = _key(
         'drag of solver.snap = "viscous" (as solver.viscosity, for the snap only)', 1e-3, gt=0
     )
