@@ -103,7 +103,9 @@ def test_locate_bifurcation_refines_the_crossing():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("beta", "periods"), [(10.0, 10.0), (100.0, 8.0), (1000.0, 8.0)])
+# beta = 1000 (L = 8 lambda, ~47 000 cells) is not here: it did not finish within 18 min on
+# this machine (docs/stability.md); CI must stay under 20 min
+@pytest.mark.parametrize(("beta", "periods"), [(10.0, 10.0), (100.0, 8.0)])
 def test_film_on_substrate_wrinkles_as_the_exact_theory(beta, periods):
     # three cells across the cortex, square cells, core 2 lambda deep graded by 1.25: at
     # beta = 10 the crossing is 2.4 %, 1.0 %, 0.55 %, 0.22 % below the theory for 2, 3, 4, 6
