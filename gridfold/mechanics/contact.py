@@ -199,7 +199,7 @@ class SurfaceContact:
         energy = 0.0
         rows, cols, vals = [], [], []
         for k in range(self.n_pairs):
-            collision = collisions[k]
+            collision = collisions[k]  # a view into ``collisions``: must not outlive it
             ids = np.asarray(collision.vertex_ids(edges, faces))
             ids = ids[ids >= 0]
             local = collision.dof(vertices, edges, faces)
@@ -219,6 +219,7 @@ class SurfaceContact:
                 rows.append(r[keep])
                 cols.append(c[keep])
                 vals.append(block[keep])
+        del collision  # before the container it points into (see above)
         if want_hess:
             self.hessian = sp.csr_matrix(
                 (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
