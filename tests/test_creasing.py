@@ -14,7 +14,8 @@ the middle of the surface that grows 30 % less (G_t (1 - 0.3)). The load goes up
 0.005 strain; each state is the energy minimum reached downhill from the last one
 (:class:`~gridfold.mechanics.minimize.EnergyMinimizer`, the minimiser of the snap step), so
 at the limit point of the flat branch the surface snaps into a crease: the depth of the
-surface at the defect jumps from about one cell to tens of cells.
+surface at the defect jumps from under two cells to several (8.6 cells measured with the
+surface's self-contact barrier, which keeps the closing walls apart).
 
 Measured (cells_per_thickness = 8, so the surface cells are 1/80 of the block width):
 the crease forms between 0.360 and 0.365; with weaker defects later (-20 %: 0.375-0.380,
@@ -30,7 +31,12 @@ import numpy as np
 import pytest
 
 from gridfold.grids import rectangle_grid
-from gridfold.mechanics import HyperelasticOperator, Material, rectangle_conditions
+from gridfold.mechanics import (
+    HyperelasticOperator,
+    Material,
+    SurfaceContact,
+    rectangle_conditions,
+)
 from gridfold.mechanics.minimize import EnergyMinimizer
 
 BIOT_WRINKLING_STRAIN = 0.456
@@ -45,7 +51,11 @@ def crease_block(cells_per_thickness=8, defect=-0.3):
         cells_per_thickness=cells_per_thickness,
         grading=1.15,
     )
-    op = HyperelasticOperator(grid, Material(beta=1.0, bulk_ratio=100.0), rectangle_conditions())
+    material = Material(beta=1.0, bulk_ratio=100.0)
+    op = HyperelasticOperator(grid, material, rectangle_conditions())
+    # the surface's self-contact barrier (the scene default): inactive until the crease walls
+    # close, so the onset is that of the plain energy
+    op.contact = SurfaceContact(grid, op.dofs, material.cortex_shear_modulus)
     cell = 0.1 / cells_per_thickness
     x_c, y_c = grid.cell_coordinates
     patch = (np.abs(x_c) < 1.01 * cell) & (y_c > y_c.max() - 1.01 * cell)
@@ -130,7 +140,9 @@ def test_block_creases_near_the_energetic_threshold_not_at_biot(creased):
     # energy, and the crease is a localised, deep fold (not a wrinkle of the whole surface)
     assert c.report.indefinite_iterations > 0
     assert c.report.energy_released > 0
-    assert c.before < 2 and c.after > 10
+    # depth at the defect in cells: measured 1.68 -> 8.57 with the contact barrier (without
+    # it the walls pass through each other and the 'crease' reaches > 10 cells)
+    assert c.before < 2 and c.after > 4 * c.before
     load(c.op, c.patch, c.strain)
     assert np.linalg.norm(c.op.residual(c.u)) <= 1e-9 * c.op.force_scale
 
@@ -138,11 +150,6 @@ def test_block_creases_near_the_energetic_threshold_not_at_biot(creased):
 @pytest.mark.slow
 def test_crease_continues_without_self_penetration(creased):
     grid, op, u = creased.grid, creased.op, creased.u.copy()
-    if getattr(op, "contact", None) is None:
-        pytest.skip(
-            "no self-contact in HyperelasticOperator yet: past the crease the walls pass "
-            "through each other (the crease onset needs no contact)"
-        )
     for later in np.arange(creased.strain + 0.005, creased.strain + 0.0301, 0.005):
         load(op, creased.patch, later)
         u, _ = creased.minimizer.minimize(op, u)
