@@ -10,18 +10,24 @@ into ``--docs``:
 - ``curved-results.md`` (between its ``generated`` markers): the table of tau reached, why
   the run stopped, folds around the section, folds per radian and wavelengths against what
   the paper reports; the wavelength ordering rectangle < ellipse < ellipsoid at equal
-  Gamma_G; the independence of the fold pattern from the inner radius; and how much the
-  viscous regularisation changes the folds before the point where the plain solver stopped.
+  Gamma_G; the independence of the fold pattern from the inner radius; and the post-snap
+  states of the two snap modes (``solver.snap`` = "minimize" and "viscous") compared.
+
+Each preset run gets ``--budget`` seconds of wall time (default 600, the cost target of
+issue 13); a run stopped by it is reported with the tau it reached.
 
 Run: python scripts/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
-(``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for the example test).
+[--budget SECONDS] (``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for
+the example test).
 """
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
 
+from gridfold import open_run
 from gridfold.analysis.folds import measure_folds
 from gridfold.analysis.surface import surface_deflection
 from gridfold.plots import RunFields
@@ -65,7 +71,8 @@ parser.add_argument("--runs", default="gridfold-runs/curved", help="run folders 
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, short runs, no studies")
 parser.add_argument("--set", action="append", default=[], help="override for every run")
-PARTS = ("presets", "order", "inner-radius", "viscosity")
+parser.add_argument("--budget", type=float, default=600.0, help="wall seconds per preset run")
+PARTS = ("presets", "order", "inner-radius", "snap")
 parser.add_argument(
     "--parts", nargs="+", choices=PARTS, default=PARTS, help="what to run (default: all)"
 )
@@ -82,6 +89,8 @@ def fmt(value, spec=".3g"):
 
 
 def why(summary):
+    if summary["converged"] and summary["stop_reason"].startswith("wall-time limit"):
+        return f"budget of {args.budget:g} s"
     if summary["converged"]:
         return summary["stop_reason"]
     reason = summary["stop_reason"]
@@ -117,18 +126,20 @@ def random_seed_scene(base, overrides, path):
 summaries = {}
 for names, _ in FIGURES.values():
     for name in names if "presets" in args.parts else ():
-        summaries[name] = run_preset(name, runs / name, common)
+        summaries[name] = run_preset(name, runs / name, common, max_wall_time=args.budget)
 
 rows = [
     "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
-    "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | wall s | the paper |",
+    "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | Newton its | snaps "
+    "| contact pairs (max) | min gap / h | self-crossing states | wall s | the paper |",
     "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-    "| ---: | --- |",
+    "| ---: | ---: | ---: | ---: | ---: | ---: | --- |",
 ]
 for name, s in summaries.items():
     scene = s["scene"]
     # measured again on the stored final state (as summary.json does at the end of a run)
     _, _, folds, h = deflection_at(runs / name, None)
+    stored = open_run(runs / name)
     rows.append(
         f"| {name} | {scene['geometry']['kind']} | {scene['growth']['gamma_g']:g} | "
         f"{scene['meta']['paper_tau']:g} | {s['tau_final']:.4g} | {why(s)} | {folds.n_folds} | "
@@ -136,7 +147,10 @@ for name, s in summaries.items():
         f"{fmt(folds.wavelength_mean and folds.wavelength_mean / h)} | "
         f"{fmt(folds.wavelength_spacing and folds.wavelength_spacing / h)} | "
         f"{s['predicted_wavelength_over_thickness']:.3g} | {folds.fold_amplitude / h:.2f} | "
-        f"{s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"
+        f"{s['n_newton_iterations']} | {s['n_snaps']} | {fmt(s['contact_pairs'], 'd')} | "
+        f"{fmt(s['min_gap'])} | {len(stored.self_crossing_times())} of {len(stored.times)} | "
+        f"{s['wall_time_s']:.0f} | "
+        f"{PAPER_SAYS[name]} |"
     )
 sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
 print(sections[0])
@@ -202,42 +216,40 @@ if not args.quick and "inner-radius" in args.parts:
         )
     sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
 
-if not args.quick and "viscosity" in args.parts:
-    # --- regularisation: how much viscosity changes the folds before the plain stop ------
+if not args.quick and "snap" in args.parts:
+    # --- the two snap modes past the first snap of figure 8 row 1 -------------------------
+    name = "fig8_row1"
+    if name not in summaries:
+        run_preset(name, runs / name, common, max_wall_time=args.budget)
+    snaps = json.loads((runs / name / "history.json").read_text())["history"].get("snap_tau", [])
     lines = [
-        "| case | viscosity | τ reached | why it stopped | τ compared | folds | λ/h mean "
-        "| amplitude / h | RMS profile difference / max |",
-        "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |",
+        "| solver.snap | τ compared | folds | λ/h mean | amplitude / h | Newton its | snaps "
+        "| wall s | RMS surface difference / max deflection |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for name in ("fig8_row1", "fig7_row1"):
-        plain = summaries.get(name) or run_preset(name, runs / name, common)
-        if plain["converged"]:
-            continue
-        tau_stop = plain["tau_final"]
-        _, reference, folds, h = deflection_at(runs / name, tau_stop)
-        lines.append(
-            f"| {name} | 0 | {tau_stop:.4g} | {why(plain)} | {tau_stop:.4g} | {folds.n_folds} | "
-            f"{folds.wavelength_mean / h:.3g} | {folds.fold_amplitude / h:.3f} | 0 |"
-        )
-        for viscosity in (1e-4, 1e-3):
-            label = f"{name}_viscosity{viscosity:g}"
-            # on a little past the plain stop: enough to show the snap is passed
+    if snaps:
+        tau_compare = round(snaps[0] + 0.02, 4)  # the first snap passed, the next not yet
+        reference = None
+        for mode in ("minimize", "viscous"):
+            label = f"{name}_snap_{mode}"
             overrides = [
                 *common,
-                f"solver.viscosity={viscosity}",
-                f"run.snapshots=[0.1, {tau_stop!r}]",
-                f"run.tau_end={tau_stop + 0.05:.4f}",
+                f"solver.snap={mode}",
+                f"run.snapshots=[0.1, {tau_compare!r}]",
+                f"run.tau_end={tau_compare!r}",
             ]
-            s = run_preset(name, runs / label, overrides)
-            tau, profile, folds, h = deflection_at(runs / label, tau_stop)
+            s = run_preset(name, runs / label, overrides, max_wall_time=args.budget)
+            tau, profile, folds, h = deflection_at(runs / label, tau_compare)
+            reference = profile if reference is None else reference
             diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
             lines.append(
-                f"| {name} | {viscosity:g} | {s['tau_final']:.4g} | {why(s)} | {tau:.4g} | "
-                f"{folds.n_folds} | {fmt(folds.wavelength_mean / h)} | "
-                f"{folds.fold_amplitude / h:.3f} | {diff:.3f} |"
+                f"| {mode} | {tau:.4g} | {folds.n_folds} | {fmt(folds.wavelength_mean / h)} | "
+                f"{folds.fold_amplitude / h:.3f} | {s['n_newton_iterations']} | {s['n_snaps']} | "
+                f"{s['wall_time_s']:.0f} | {diff:.3f} |"
             )
-        break
-    sections.append("## Viscous regularisation\n\n" + "\n".join(lines) + "\n")
+    sections.append(
+        "## Snap modes past the first snap (figure 8 row 1)\n\n" + "\n".join(lines) + "\n"
+    )
 
 if set(args.parts) != set(PARTS):
     print("\n".join(sections))

@@ -9,11 +9,13 @@ For each preset of figures 2, 3 and 5 it runs gridfold (or reuses a finished run
 - ``fig3.png`` (h = 0.03 and 0.07) and ``fig4b.png`` (measured lambda/h on the eq 11-12
   curve, beta = 1);
 - ``rectangle-results.md``: the tables (Gamma_G, the paper's tau, our onset tau, measured and
-  predicted lambda/h, their ratio), the grid convergence of one case, and the imperfection
-  study that explains why our onset differs from the paper's tau.
+  predicted lambda/h, their ratio, what each run cost), the grid convergence of one case, the
+  imperfection study that explains why our onset differs from the paper's tau, and every
+  preset run on past its stop to a fold of 2 h (``--budget`` seconds each).
 
 Run: python scripts/reproduce_rectangle.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
-(``--quick``: 2 cells across the cortex and no studies, for the test that runs every example).
+[--budget SECONDS] (``--quick``: 2 cells across the cortex and no studies, for the test that
+runs every example).
 """
 
 import argparse
@@ -23,6 +25,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
+from gridfold import open_run
 from gridfold.analysis.onset import first_passage
 from gridfold.plots import plot_panels
 from gridfold.plots.theory import plot_wavelength_curves
@@ -39,6 +42,7 @@ parser.add_argument("--runs", default="gridfold-runs/paper", help="run folders (
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, no studies")
 parser.add_argument("--set", action="append", default=[], help="override for every run")
+parser.add_argument("--budget", type=float, default=600.0, help="wall seconds per run to 2 h")
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
@@ -46,9 +50,20 @@ common = ["output.paraview=false", *args.set]
 common += ["grid.cells_per_thickness=2"] if args.quick else []
 
 
-def run(name, extra=(), label=None):
+def run(name, extra=(), label=None, max_wall_time=None):
     """Run preset ``name`` (with ``extra`` overrides) into runs/label unless it is done."""
-    return run_preset(name, runs / (label or name), [*common, *extra])
+    return run_preset(name, runs / (label or name), [*common, *extra], max_wall_time=max_wall_time)
+
+
+def cost(summary, folder):
+    """Newton iterations, snap steps, stored states whose surface crosses itself (of all
+    stored), wall seconds: table cells."""
+    stored = open_run(folder)
+    return (
+        f"{summary['n_newton_iterations']} | {summary['n_snaps']} | "
+        f"{len(stored.self_crossing_times())} of {len(stored.times)} | "
+        f"{summary['wall_time_s']:.0f}"
+    )
 
 
 def tau_at(folder, amplitude):
@@ -103,15 +118,17 @@ for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
         f"{fmt(measured)} | {fmt(fft)} | {predicted:.3g} | {fmt(ratio, '.2f')} | "
         f"{pattern.get('radial_tension_in_gyri')} | "
         f"{pattern.get('tangential_tension_beneath_sulci')} | "
-        f"{pattern.get('tangential_compression_in_gyri')} |"
+        f"{pattern.get('tangential_compression_in_gyri')} | {cost(summary, runs / name)} |"
         + ("" if summary["converged"] else f" stopped: {summary['stop_reason'][:50]}")
     )
 table = "\n".join(
     [
         "| case | Γ_G | h | paper τ | our onset τ (0.1 h) | our τ at 1 h | λ/h (sulci) "
         "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | radial tension in gyri "
-        "| tangential tension beneath sulci | tangential compression in gyri |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- |",
+        "| tangential tension beneath sulci | tangential compression in gyri "
+        "| Newton its | snaps | self-crossing states | wall s |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- "
+        "| ---: | ---: | ---: | ---: |",
         *rows,
     ]
 )
@@ -167,6 +184,25 @@ if not args.quick:
         "## Onset against the size of the imperfection (figure 2 row 2, 3 cells)"
         "\n\n" + "\n".join(lines) + "\n"
     )
+    # past the preset's stop: every preset on to a fold of 2 h
+    lines = [
+        "| case | τ at 1 h | τ at 2 h | τ reached | why it stopped | λ/h (sulci) "
+        "| contact pairs (max) | min gap / h | Newton its | snaps | self-crossing states "
+        "| wall s |",
+        "| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
+        label = f"{name}_2h"
+        summary = run(name, ["run.stop_fold_amplitude=2"], label, max_wall_time=args.budget)
+        stop = summary["stop_reason"]
+        stop = "fold 2 h" if stop.startswith("fold amplitude") else stop[:60]
+        lines.append(
+            f"| {name} | {fmt(tau_at(runs / label, 1.0), '.4f')} | "
+            f"{fmt(tau_at(runs / label, 2.0), '.4f')} | {summary['tau_final']:.4f} | {stop} | "
+            f"{fmt(summary['wavelength_over_thickness'])} | {fmt(summary['contact_pairs'], 'd')} "
+            f"| {fmt(summary['min_gap'])} | {cost(summary, runs / label)} |"
+        )
+    sections.append("## On to a fold of 2 h\n\n" + "\n".join(lines) + "\n")
 
 results_md = docs / "rectangle-results.md"
 write_generated(results_md, "\n".join(sections))

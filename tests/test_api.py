@@ -11,7 +11,7 @@ import pytest
 import gridfold
 from gridfold.analysis import fold_amplitude
 from gridfold.grids import CORTEX
-from gridfold.io.fields import FIELD_LABELS
+from gridfold.io.fields import FIELD_LABELS, RunFields
 from gridfold.scene import SceneError
 
 TINY = {
@@ -97,6 +97,21 @@ def test_open_run_reads_back_the_same_run(tiny_run, tmp_path):
     assert np.array_equal(again.surface_profile(0.0), tiny_run.surface_profile(0.0))
     with pytest.raises(FileNotFoundError, match="not a finished gridfold run"):
         gridfold.open_run(tmp_path)
+
+
+def test_self_crossing_times_finds_a_surface_that_crosses_itself(tiny_run, monkeypatch):
+    run = gridfold.open_run(tiny_run.path)
+    assert run.self_crossing_times() == []
+    stored, nodes = RunFields.positions, run.grid.surface_nodes
+
+    def folded_through(fields, k):  # surface nodes 10 and 11 pushed past their neighbours
+        x = stored(fields, k).copy()
+        x[nodes[10]] = 0.5 * (x[nodes[8]] + x[nodes[12]]) - [0.0, 0.1]
+        x[nodes[11]] = x[nodes[8]] + [0.0, 0.05]
+        return x
+
+    monkeypatch.setattr(RunFields, "positions", folded_through)
+    assert run.self_crossing_times() == [float(t) for t in run.times]
 
 
 def test_plots_are_callable_on_a_result(tiny_run, tmp_path):

@@ -90,6 +90,25 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert summary["counters"]["steps"] == reference.counters["steps"]
 
 
+def test_wall_time_budget_stops_with_the_state_stored_and_resumes(tmp_path):
+    _, ns = _load_script(tmp_path)
+    reference = run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "whole")
+    budget = RunSettings(**{**ns["SETTINGS"], "max_wall_time": 1e-9})  # the first step ends it
+    stopped = run_growth(ns["setup"](), budget, tmp_path / "budget")
+    assert stopped.converged and not stopped.interrupted
+    assert "wall-time limit" in stopped.stop_reason
+    assert 0 < stopped.tau_final < 0.04
+    times, _, _ = _fields(tmp_path / "budget")
+    assert times[-1] == pytest.approx(stopped.tau_final)  # the stopped state is stored
+    # the budget is not a setting of the run: resume without it continues to tau_end
+    resumed = run_growth(
+        ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "budget", resume=True
+    )
+    assert resumed.converged and resumed.tau_final == pytest.approx(0.04)
+    assert resumed.counters["steps"] == reference.counters["steps"]
+    np.testing.assert_allclose(resumed.positions, reference.positions, rtol=1e-7, atol=1e-10)
+
+
 def test_resume_refuses_other_settings(tmp_path):
     _, ns = _load_script(tmp_path)
     run_growth(ns["setup"](), RunSettings(**{**ns["SETTINGS"], "tau_end": 0.006}), tmp_path / "a")

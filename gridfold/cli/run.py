@@ -45,6 +45,7 @@ def run_command(args: argparse.Namespace) -> int:
         out,
         resume=args.resume is not None,
         progress=not args.no_progress,
+        max_wall_time=args.max_wall_time,
         announce=announce,
     )
     summary, result, written = output.summary, output.result, output.written
@@ -76,6 +77,18 @@ def run_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def positive_seconds(text: str) -> float:
+    """A positive number of seconds (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        msg = f"expected a positive number of seconds, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``gridfold run`` on an argparse subparsers object."""
     run = subparsers.add_parser("run", help="run a scene (default: the figure 2 row 2 rectangle)")
@@ -90,5 +103,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     run.add_argument("--resume", metavar="DIR", help="continue the stopped run in DIR")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--max-wall-time",
+        type=positive_seconds,
+        metavar="SECONDS",
+        help="stop after the first step past this budget (resumable with --resume)",
+    )
     run.set_defaults(func=run_command)
     return run

@@ -24,6 +24,7 @@ import numpy as np
 import pde
 from matplotlib.figure import Figure
 
+from ..analysis.surface import surface_self_intersections
 from ..grids import MaterialGrid
 from ..io.fields import RunFields
 from ..plots import animate, plot_panels, plot_surface_profiles
@@ -139,6 +140,16 @@ class RunOutput:
         k = self.snapshots.index(tau)
         return self.snapshots.positions(k)[self.grid.surface_nodes]
 
+    def self_crossing_times(self) -> list[float]:
+        """τ of the stored snapshots whose deformed outer surface crosses itself (empty for
+        a physical run: with ``[contact]`` on, none may;
+        :func:`gridfold.analysis.surface.surface_self_intersections`)."""
+        return [
+            float(self.times[k])
+            for k in range(len(self.snapshots))
+            if len(surface_self_intersections(self.grid, self.snapshots.positions(k)))
+        ]
+
     def plot_panels(self, path=None, tau: float | None = None, **options) -> Figure:
         """The growth and stress panels of the snapshot nearest ``tau``
         (:func:`gridfold.plots.plot_panels`)."""
@@ -159,6 +170,7 @@ def run(
     *,
     progress: bool = False,
     resume: bool = False,
+    max_wall_time: float | None = None,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> RunOutput:
     """Run ``scene`` into the folder ``out`` and return what it wrote.
@@ -178,6 +190,9 @@ def run(
         Show a progress bar.
     resume : bool
         Continue the stopped run in ``out`` from its checkpoint.
+    max_wall_time : float, optional
+        A budget in seconds: the run stops after the first step past it, stores its state
+        and can be resumed (``stop_reason`` says so).
     announce : callable, optional
         Called with the setup and settings before the run starts.
     """
@@ -185,7 +200,12 @@ def run(
         scene = load_scene(scene)
     out = Path(tempfile.mkdtemp(prefix="gridfold-run-")) if out is None else Path(out)
     _, result, setup, written = run_scene(
-        scene, out, resume=resume, progress=progress, announce=announce
+        scene,
+        out,
+        resume=resume,
+        progress=progress,
+        max_wall_time=max_wall_time,
+        announce=announce,
     )
     summary = json.loads((out / SUMMARY_FILE).read_text(encoding="utf-8"))  # as open_run has it
     output = RunOutput(out, scene, summary, result.history, result, written)

@@ -19,7 +19,14 @@ def wanted_scene(name: str, overrides: Sequence[str]) -> dict:
     return stored_form(load_scene(name, list(overrides)).to_dict())
 
 
-def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = True) -> dict:
+def run_preset(
+    name: str,
+    out,
+    overrides: Sequence[str] = (),
+    *,
+    quiet: bool = True,
+    max_wall_time: float | None = None,
+) -> dict:
     """Run scene ``name`` (a built-in name or a file) into ``out`` unless a finished run of the
     same scene is there; return its summary (a failed run's too: see ``converged``).
 
@@ -33,6 +40,9 @@ def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = T
         ``SECTION.KEY=VALUE`` values, as ``gridfold run --set``.
     quiet : bool
         No progress bar.
+    max_wall_time : float, optional
+        ``gridfold run --max-wall-time``: a run stopped by it is finished for this function
+        (its ``stop_reason`` says so).
     """
     scene = wanted_scene(name, overrides)
     summary = finished_summary(out, scene)
@@ -40,6 +50,7 @@ def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = T
         return summary
     command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out)]
     command += ["--no-progress"] if quiet else []
+    command += [] if max_wall_time is None else ["--max-wall-time", f"{max_wall_time:g}"]
     for value in overrides:
         command += ["--set", value]
     print("$", " ".join(command[2:]), flush=True)

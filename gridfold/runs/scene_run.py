@@ -27,6 +27,7 @@ def run_scene(
     *,
     resume: bool = False,
     progress: bool = True,
+    max_wall_time: float | None = None,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> tuple[dict, RunResult, GrowthSetup, list[Path]]:
     """Build and run ``scene`` into ``out_dir``: ``scene.toml`` (unless resuming), the run's
@@ -44,6 +45,8 @@ def run_scene(
         Continue from the folder's checkpoint.
     progress : bool
         Show the progress bar.
+    max_wall_time : float, optional
+        Stop after the first step past this many seconds (the run can be resumed).
     announce : callable, optional
         Called with the setup and settings before the run starts.
 
@@ -54,7 +57,7 @@ def run_scene(
     """
     out = Path(out_dir)
     setup, settings = build_setup(scene)
-    settings.progress = progress
+    settings.progress, settings.max_wall_time = progress, max_wall_time
     if not resume:
         write_text_atomic(out / "scene.toml", scene.to_toml())
     if announce is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,6 +55,25 @@ class History:
     @property
     def n_snaps(self) -> int:
         return len(self.rows.get("snap_tau", ()))
+
+
+@dataclass
+class WallClock:
+    """Stop the run after the first accepted step past ``limit`` seconds of wall time (a
+    budget of the invocation, not of the scene: the stopped run resumes like any other)."""
+
+    limit: float | None = None
+    start: float = field(default_factory=time.perf_counter)
+    stop_message: str | None = None
+
+    def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
+        elapsed = time.perf_counter() - self.start
+        if self.limit is not None and elapsed >= self.limit:
+            self.stop_message = (
+                f"wall-time limit {self.limit:g} s reached at tau = {record.tau:.6g}"
+            )
+            return self.stop_message
+        return None
 
 
 class Stability:

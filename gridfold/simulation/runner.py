@@ -30,7 +30,14 @@ from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
 from ..mechanics.contact import ContactParameters, SurfaceContact
-from .monitors import Checkpointer, ContactStatistics, History, Progress, Stability
+from .monitors import (
+    Checkpointer,
+    ContactStatistics,
+    History,
+    Progress,
+    Stability,
+    WallClock,
+)
 
 
 def _implicit_options(settings: RunSettings, setup: GrowthSetup) -> dict:
@@ -125,6 +132,9 @@ class RunSettings:
         Assemble on all cores (cell colouring: the same numbers as serial).
     progress : bool
         Show a progress bar.
+    max_wall_time : float, optional
+        Stop after the first accepted step past this many seconds (a runtime budget: the
+        final state is stored and the run can be resumed).
     """
 
     tau_end: float
@@ -146,12 +156,13 @@ class RunSettings:
     reuse_factorization: bool = True
     linear_solver: str = "superlu"
     progress: bool = field(default=True, metadata={"runtime": True})
+    max_wall_time: float | None = field(default=None, metadata={"runtime": True})
 
     @classmethod
     def from_sections(cls, *sections, **runtime) -> RunSettings:
         """The settings held by ``sections`` (a scene's ``[solver]`` and ``[run]``): each
         field from the first section with an attribute of its name; ``runtime`` sets the
-        options no scene holds (``parallel``, ``progress``).
+        options no scene holds (:data:`RUNTIME_OPTIONS`).
 
         Raises
         ------
@@ -179,6 +190,10 @@ class RunSettings:
             msg = f"snap must be one of {SNAP_MODES}, got {self.snap!r}"
             raise ValueError(msg)
         self.snapshots = tuple(sorted(float(t) for t in self.snapshots))
+
+
+#: RunSettings fields that belong to an invocation, not to a scene (not checked on resume)
+RUNTIME_OPTIONS = tuple(f.name for f in fields(RunSettings) if f.metadata.get("runtime"))
 
 
 @dataclass
@@ -261,7 +276,7 @@ def run_growth(
         )
     # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
     settings_record = json.loads(
-        json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
+        json.dumps({k: v for k, v in asdict(settings).items() if k not in RUNTIME_OPTIONS})
     )
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     stability = Stability(settings.stability_every)
@@ -302,6 +317,7 @@ def run_growth(
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
+    clock = WallClock(settings.max_wall_time)
     converged, error = True, ""
     options = STEPPER_OPTIONS[settings.stepper](settings, setup)
     solver = SolverBase.from_name(settings.stepper, eq, **options)
@@ -317,7 +333,7 @@ def run_growth(
             offsets,
             stability,
         )
-        solver.monitors = [history, stability, contact, keeper, progress]
+        solver.monitors = [history, stability, contact, keeper, clock, progress]
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
@@ -350,8 +366,9 @@ def run_growth(
             # the state in the stepper may be mid-step: the checkpoint has the last good one
             stop_reason = str(controller.info["stop_reason"])
             interrupted, tau_final = True, last_step
-        elif history.stop_message is not None:  # stopped by it right after an accepted step
-            stop_reason, tau_final = history.stop_message, last_step
+        elif (history.stop_message or clock.stop_message) is not None:
+            # stopped by a monitor right after an accepted step
+            stop_reason, tau_final = history.stop_message or clock.stop_message, last_step
             store(final, tau_final)
         else:
             stop_reason, tau_final = "tau_end", settings.tau_end
