@@ -42,6 +42,7 @@ SUMMARY_KEYS = {
     "n_newton_iterations",
     "dofs",
     "wall_time_s",
+    "cpu_time_s",
     "gridfold_version",
     "wavelength_spacing",
     "wavelength_fft",

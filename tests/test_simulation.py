@@ -90,13 +90,14 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert summary["counters"]["steps"] == reference.counters["steps"]
 
 
-def test_wall_time_budget_stops_with_the_state_stored_and_resumes(tmp_path):
+@pytest.mark.parametrize(("key", "kind"), [("max_wall_time", "wall"), ("max_cpu_time", "CPU")])
+def test_a_time_budget_stops_with_the_state_stored_and_resumes(tmp_path, key, kind):
     _, ns = _load_script(tmp_path)
     reference = run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "whole")
-    budget = RunSettings(**{**ns["SETTINGS"], "max_wall_time": 1e-9})  # the first step ends it
+    budget = RunSettings(**{**ns["SETTINGS"], key: 1e-9})  # the first step ends it
     stopped = run_growth(ns["setup"](), budget, tmp_path / "budget")
     assert stopped.converged and not stopped.interrupted
-    assert "wall-time limit" in stopped.stop_reason
+    assert f"{kind}-time limit" in stopped.stop_reason
     assert 0 < stopped.tau_final < 0.04
     times, _, _ = _fields(tmp_path / "budget")
     assert times[-1] == pytest.approx(stopped.tau_final)  # the stopped state is stored

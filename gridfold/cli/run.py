@@ -46,6 +46,7 @@ def run_command(args: argparse.Namespace) -> int:
         resume=args.resume is not None,
         progress=not args.no_progress,
         max_wall_time=args.max_wall_time,
+        max_cpu_time=args.max_cpu_time,
         announce=announce,
     )
     summary, result, written = output.summary, output.result, output.written
@@ -108,6 +109,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=positive_seconds,
         metavar="SECONDS",
         help="stop after the first step past this budget (resumable with --resume)",
+    )
+    run.add_argument(
+        "--max-cpu-time",
+        type=positive_seconds,
+        metavar="SECONDS",
+        help="the same in CPU seconds of the process (all its threads)",
     )
     run.set_defaults(func=run_command)
     return run

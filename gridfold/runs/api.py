@@ -171,6 +171,7 @@ def run(
     progress: bool = False,
     resume: bool = False,
     max_wall_time: float | None = None,
+    max_cpu_time: float | None = None,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> RunOutput:
     """Run ``scene`` into the folder ``out`` and return what it wrote.
@@ -190,9 +191,10 @@ def run(
         Show a progress bar.
     resume : bool
         Continue the stopped run in ``out`` from its checkpoint.
-    max_wall_time : float, optional
-        A budget in seconds: the run stops after the first step past it, stores its state
-        and can be resumed (``stop_reason`` says so).
+    max_wall_time, max_cpu_time : float, optional
+        A budget in seconds of wall time, or of this process's CPU time: the run stops after
+        the first step past it, stores its state and can be resumed (``stop_reason`` says
+        so).
     announce : callable, optional
         Called with the setup and settings before the run starts.
     """
@@ -205,6 +207,7 @@ def run(
         resume=resume,
         progress=progress,
         max_wall_time=max_wall_time,
+        max_cpu_time=max_cpu_time,
         announce=announce,
     )
     summary = json.loads((out / SUMMARY_FILE).read_text(encoding="utf-8"))  # as open_run has it

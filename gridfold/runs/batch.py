@@ -26,6 +26,7 @@ def run_preset(
     *,
     quiet: bool = True,
     max_wall_time: float | None = None,
+    max_cpu_time: float | None = None,
 ) -> dict:
     """Run scene ``name`` (a built-in name or a file) into ``out`` unless a finished run of the
     same scene is there; return its summary (a failed run's too: see ``converged``).
@@ -40,9 +41,9 @@ def run_preset(
         ``SECTION.KEY=VALUE`` values, as ``gridfold run --set``.
     quiet : bool
         No progress bar.
-    max_wall_time : float, optional
-        ``gridfold run --max-wall-time``: a run stopped by it is finished for this function
-        (its ``stop_reason`` says so).
+    max_wall_time, max_cpu_time : float, optional
+        ``gridfold run --max-wall-time``, ``--max-cpu-time``: a run stopped by its budget is
+        finished for this function (its ``stop_reason`` says so).
     """
     scene = wanted_scene(name, overrides)
     summary = finished_summary(out, scene)
@@ -51,6 +52,7 @@ def run_preset(
     command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out)]
     command += ["--no-progress"] if quiet else []
     command += [] if max_wall_time is None else ["--max-wall-time", f"{max_wall_time:g}"]
+    command += [] if max_cpu_time is None else ["--max-cpu-time", f"{max_cpu_time:g}"]
     for value in overrides:
         command += ["--set", value]
     print("$", " ".join(command[2:]), flush=True)

@@ -28,6 +28,7 @@ def run_scene(
     resume: bool = False,
     progress: bool = True,
     max_wall_time: float | None = None,
+    max_cpu_time: float | None = None,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> tuple[dict, RunResult, GrowthSetup, list[Path]]:
     """Build and run ``scene`` into ``out_dir``: ``scene.toml`` (unless resuming), the run's
@@ -45,8 +46,9 @@ def run_scene(
         Continue from the folder's checkpoint.
     progress : bool
         Show the progress bar.
-    max_wall_time : float, optional
-        Stop after the first step past this many seconds (the run can be resumed).
+    max_wall_time, max_cpu_time : float, optional
+        Stop after the first step past this many seconds of wall or CPU time (the run can
+        be resumed).
     announce : callable, optional
         Called with the setup and settings before the run starts.
 
@@ -57,7 +59,8 @@ def run_scene(
     """
     out = Path(out_dir)
     setup, settings = build_setup(scene)
-    settings.progress, settings.max_wall_time = progress, max_wall_time
+    settings.progress = progress
+    settings.max_wall_time, settings.max_cpu_time = max_wall_time, max_cpu_time
     if not resume:
         write_text_atomic(out / "scene.toml", scene.to_toml())
     if announce is not None:
@@ -119,6 +122,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "n_snaps": len(result.history.get("snap_tau", ())),
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
+        "cpu_time_s": result.cpu_time_s,
     }
 
 

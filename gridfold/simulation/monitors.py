@@ -58,21 +58,25 @@ class History:
 
 
 @dataclass
-class WallClock:
-    """Stop the run after the first accepted step past ``limit`` seconds of wall time (a
-    budget of the invocation, not of the scene: the stopped run resumes like any other)."""
+class Budget:
+    """Stop the run after the first accepted step past ``max_wall_time`` seconds of wall
+    time or ``max_cpu_time`` seconds of this process's CPU time (all its threads). A budget
+    of the invocation, not of the scene: the stopped run resumes like any other."""
 
-    limit: float | None = None
-    start: float = field(default_factory=time.perf_counter)
+    max_wall_time: float | None = None
+    max_cpu_time: float | None = None
+    wall_start: float = field(default_factory=time.perf_counter)
+    cpu_start: float = field(default_factory=time.process_time)
     stop_message: str | None = None
 
     def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
-        elapsed = time.perf_counter() - self.start
-        if self.limit is not None and elapsed >= self.limit:
-            self.stop_message = (
-                f"wall-time limit {self.limit:g} s reached at tau = {record.tau:.6g}"
-            )
-            return self.stop_message
+        for kind, limit, spent in (
+            ("wall-time", self.max_wall_time, time.perf_counter() - self.wall_start),
+            ("CPU-time", self.max_cpu_time, time.process_time() - self.cpu_start),
+        ):
+            if limit is not None and spent >= limit:
+                self.stop_message = f"{kind} limit {limit:g} s reached at tau = {record.tau:.6g}"
+                return self.stop_message
         return None
 
 

@@ -31,12 +31,12 @@ from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
 from ..mechanics.contact import ContactParameters, SurfaceContact
 from .monitors import (
+    Budget,
     Checkpointer,
     ContactStatistics,
     History,
     Progress,
     Stability,
-    WallClock,
 )
 
 
@@ -132,9 +132,10 @@ class RunSettings:
         Assemble on all cores (cell colouring: the same numbers as serial).
     progress : bool
         Show a progress bar.
-    max_wall_time : float, optional
-        Stop after the first accepted step past this many seconds (a runtime budget: the
-        final state is stored and the run can be resumed).
+    max_wall_time, max_cpu_time : float, optional
+        Stop after the first accepted step past this many seconds of wall time, or of the
+        process's CPU time (a runtime budget: the final state is stored and the run can be
+        resumed).
     """
 
     tau_end: float
@@ -157,6 +158,7 @@ class RunSettings:
     linear_solver: str = "superlu"
     progress: bool = field(default=True, metadata={"runtime": True})
     max_wall_time: float | None = field(default=None, metadata={"runtime": True})
+    max_cpu_time: float | None = field(default=None, metadata={"runtime": True})
 
     @classmethod
     def from_sections(cls, *sections, **runtime) -> RunSettings:
@@ -222,6 +224,7 @@ class RunResult:
     history: dict
     wall_time_s: float
     out_dir: Path
+    cpu_time_s: float = 0.0
     tau_onset: float | None = None
     interrupted: bool = False
     dofs: int = 0
@@ -261,7 +264,7 @@ def run_growth(
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
     newton = NewtonSolver(
         residual_tol=settings.newton_tol,
@@ -317,7 +320,7 @@ def run_growth(
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
-    clock = WallClock(settings.max_wall_time)
+    budget = Budget(settings.max_wall_time, settings.max_cpu_time)
     converged, error = True, ""
     options = STEPPER_OPTIONS[settings.stepper](settings, setup)
     solver = SolverBase.from_name(settings.stepper, eq, **options)
@@ -333,7 +336,7 @@ def run_growth(
             offsets,
             stability,
         )
-        solver.monitors = [history, stability, contact, keeper, clock, progress]
+        solver.monitors = [history, stability, contact, keeper, budget, progress]
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
@@ -366,9 +369,9 @@ def run_growth(
             # the state in the stepper may be mid-step: the checkpoint has the last good one
             stop_reason = str(controller.info["stop_reason"])
             interrupted, tau_final = True, last_step
-        elif (history.stop_message or clock.stop_message) is not None:
+        elif (history.stop_message or budget.stop_message) is not None:
             # stopped by a monitor right after an accepted step
-            stop_reason, tau_final = history.stop_message or clock.stop_message, last_step
+            stop_reason, tau_final = history.stop_message or budget.stop_message, last_step
             store(final, tau_final)
         else:
             stop_reason, tau_final = "tau_end", settings.tau_end
@@ -396,6 +399,7 @@ def run_growth(
         counters=counters,
         history={k: list(v) for k, v in history.rows.items()},
         wall_time_s=time.perf_counter() - start,
+        cpu_time_s=time.process_time() - cpu_start,
         out_dir=out_dir,
         tau_onset=history.onset(onset_threshold),
         interrupted=interrupted,
