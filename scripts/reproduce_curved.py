@@ -13,8 +13,10 @@ into ``--docs``:
   Gamma_G; the independence of the fold pattern from the inner radius; and the post-snap
   states of the two snap modes (``solver.snap`` = "minimize" and "viscous") compared.
 
-Each preset run gets ``--budget`` seconds of wall time (default 600, the cost target of
-issue 13); a run stopped by it is reported with the tau it reached.
+Each preset run gets ``--budget`` seconds of CPU time (default 600, the cost target of
+issue 13 for the wall time on 2 cores; with ``NUMBA_NUM_THREADS=1`` a run's CPU time is its
+one-core time, an upper bound of its wall time alone on the machine, and does not depend on
+what else runs); a run stopped by it is reported with the tau it reached.
 
 Run: python scripts/reproduce_curved.py [--runs DIR] [--docs DIR] [--set KEY=VALUE] [--quick]
 [--budget SECONDS] (``--quick``: 2 cells across the cortex, tau_end 0.15 and no studies, for
@@ -71,7 +73,7 @@ parser.add_argument("--runs", default="gridfold-runs/curved", help="run folders 
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, short runs, no studies")
 parser.add_argument("--set", action="append", default=[], help="override for every run")
-parser.add_argument("--budget", type=float, default=600.0, help="wall seconds per preset run")
+parser.add_argument("--budget", type=float, default=600.0, help="CPU seconds per preset run")
 PARTS = ("presets", "order", "inner-radius", "snap")
 parser.add_argument(
     "--parts", nargs="+", choices=PARTS, default=PARTS, help="what to run (default: all)"
@@ -89,8 +91,8 @@ def fmt(value, spec=".3g"):
 
 
 def why(summary):
-    if summary["converged"] and summary["stop_reason"].startswith("wall-time limit"):
-        return f"budget of {args.budget:g} s"
+    if summary["converged"] and summary["stop_reason"].startswith("CPU-time limit"):
+        return f"budget of {args.budget:g} CPU s"
     if summary["converged"]:
         return summary["stop_reason"]
     reason = summary["stop_reason"]
@@ -126,14 +128,14 @@ def random_seed_scene(base, overrides, path):
 summaries = {}
 for names, _ in FIGURES.values():
     for name in names if "presets" in args.parts else ():
-        summaries[name] = run_preset(name, runs / name, common, max_wall_time=args.budget)
+        summaries[name] = run_preset(name, runs / name, common, max_cpu_time=args.budget)
 
 rows = [
     "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
     "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | Newton its | snaps "
-    "| contact pairs (max) | min gap / h | self-crossing states | wall s | the paper |",
+    "| contact pairs (max) | min gap / h | self-crossing states | CPU s | wall s | the paper |",
     "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-    "| ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
 ]
 for name, s in summaries.items():
     scene = s["scene"]
@@ -149,8 +151,7 @@ for name, s in summaries.items():
         f"{s['predicted_wavelength_over_thickness']:.3g} | {folds.fold_amplitude / h:.2f} | "
         f"{s['n_newton_iterations']} | {s['n_snaps']} | {fmt(s['contact_pairs'], 'd')} | "
         f"{fmt(s['min_gap'])} | {len(stored.self_crossing_times())} of {len(stored.times)} | "
-        f"{s['wall_time_s']:.0f} | "
-        f"{PAPER_SAYS[name]} |"
+        f"{s['cpu_time_s']:.0f} | {s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"
     )
 sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
 print(sections[0])
@@ -220,11 +221,11 @@ if not args.quick and "snap" in args.parts:
     # --- the two snap modes past the first snap of figure 8 row 1 -------------------------
     name = "fig8_row1"
     if name not in summaries:
-        run_preset(name, runs / name, common, max_wall_time=args.budget)
+        run_preset(name, runs / name, common, max_cpu_time=args.budget)
     snaps = json.loads((runs / name / "history.json").read_text())["history"].get("snap_tau", [])
     lines = [
         "| solver.snap | τ compared | folds | λ/h mean | amplitude / h | Newton its | snaps "
-        "| wall s | RMS surface difference / max deflection |",
+        "| CPU s | RMS surface difference / max deflection |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     if snaps:
@@ -238,14 +239,14 @@ if not args.quick and "snap" in args.parts:
                 f"run.snapshots=[0.1, {tau_compare!r}]",
                 f"run.tau_end={tau_compare!r}",
             ]
-            s = run_preset(name, runs / label, overrides, max_wall_time=args.budget)
+            s = run_preset(name, runs / label, overrides, max_cpu_time=args.budget)
             tau, profile, folds, h = deflection_at(runs / label, tau_compare)
             reference = profile if reference is None else reference
             diff = np.sqrt(np.mean((profile - reference) ** 2)) / np.abs(reference).max()
             lines.append(
                 f"| {mode} | {tau:.4g} | {folds.n_folds} | {fmt(folds.wavelength_mean / h)} | "
                 f"{folds.fold_amplitude / h:.3f} | {s['n_newton_iterations']} | {s['n_snaps']} | "
-                f"{s['wall_time_s']:.0f} | {diff:.3f} |"
+                f"{s['cpu_time_s']:.0f} | {diff:.3f} |"
             )
     sections.append(
         "## Snap modes past the first snap (figure 8 row 1)\n\n" + "\n".join(lines) + "\n"

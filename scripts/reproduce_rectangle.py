@@ -42,7 +42,7 @@ parser.add_argument("--runs", default="gridfold-runs/paper", help="run folders (
 parser.add_argument("--docs", default="docs", help="where figures and tables go")
 parser.add_argument("--quick", action="store_true", help="coarse grids, no studies")
 parser.add_argument("--set", action="append", default=[], help="override for every run")
-parser.add_argument("--budget", type=float, default=600.0, help="wall seconds per run to 2 h")
+parser.add_argument("--budget", type=float, default=600.0, help="CPU seconds per run to 2 h")
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
@@ -50,9 +50,9 @@ common = ["output.paraview=false", *args.set]
 common += ["grid.cells_per_thickness=2"] if args.quick else []
 
 
-def run(name, extra=(), label=None, max_wall_time=None):
+def run(name, extra=(), label=None, max_cpu_time=None):
     """Run preset ``name`` (with ``extra`` overrides) into runs/label unless it is done."""
-    return run_preset(name, runs / (label or name), [*common, *extra], max_wall_time=max_wall_time)
+    return run_preset(name, runs / (label or name), [*common, *extra], max_cpu_time=max_cpu_time)
 
 
 def cost(summary, folder):
@@ -62,7 +62,7 @@ def cost(summary, folder):
     return (
         f"{summary['n_newton_iterations']} | {summary['n_snaps']} | "
         f"{len(stored.self_crossing_times())} of {len(stored.times)} | "
-        f"{summary['wall_time_s']:.0f}"
+        f"{summary.get('cpu_time_s', 0):.0f} | {summary['wall_time_s']:.0f}"
     )
 
 
@@ -126,9 +126,9 @@ table = "\n".join(
         "| case | Γ_G | h | paper τ | our onset τ (0.1 h) | our τ at 1 h | λ/h (sulci) "
         "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | radial tension in gyri "
         "| tangential tension beneath sulci | tangential compression in gyri "
-        "| Newton its | snaps | self-crossing states | wall s |",
+        "| Newton its | snaps | self-crossing states | CPU s | wall s |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- "
-        "| ---: | ---: | ---: | ---: |",
+        "| ---: | ---: | ---: | ---: | ---: |",
         *rows,
     ]
 )
@@ -165,7 +165,7 @@ if not args.quick:
     # why our onset is later than the paper's tau: the size of the imperfection
     lines = [
         "| imperfection amplitude × eq 13 | onset τ (0.1 h) | τ at 1 h | λ/h |",
-        "| ---: | ---: | ---: | ---: |",
+        "| ---: | ---: | ---: | ---: | ---: |",
     ]
     for factor in (0.1, 1.0, 10.0, 100.0):
         label = f"fig2_row2_imperfection{factor:g}"
@@ -188,12 +188,12 @@ if not args.quick:
     lines = [
         "| case | τ at 1 h | τ at 2 h | τ reached | why it stopped | λ/h (sulci) "
         "| contact pairs (max) | min gap / h | Newton its | snaps | self-crossing states "
-        "| wall s |",
-        "| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| CPU s | wall s |",
+        "| --- | ---: | ---: | ---: | --- " + "| ---: " * 8 + "|",
     ]
     for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
         label = f"{name}_2h"
-        summary = run(name, ["run.stop_fold_amplitude=2"], label, max_wall_time=args.budget)
+        summary = run(name, ["run.stop_fold_amplitude=2"], label, max_cpu_time=args.budget)
         stop = summary["stop_reason"]
         stop = "fold 2 h" if stop.startswith("fold amplitude") else stop[:60]
         lines.append(

@@ -32,7 +32,7 @@ parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--runs", default="gridfold-runs/regularisation", help="run folders (reused)")
 parser.add_argument("--docs", default="docs", help="where regularisation.md is")
 parser.add_argument("--cells", type=int, default=4, help="cells across the cortex")
-parser.add_argument("--budget", type=float, default=900.0, help="wall seconds per run")
+parser.add_argument("--budget", type=float, default=900.0, help="CPU seconds per run")
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 
@@ -71,13 +71,13 @@ def amplitude_at(history, tau):
 summaries = {}
 for label, extra in CASES.items():
     folder = runs / label.replace(" ", "_")
-    summaries[label] = run_preset("fig2_row1", folder, [*common, *extra], max_wall_time=args.budget)
+    summaries[label] = run_preset("fig2_row1", folder, [*common, *extra], max_cpu_time=args.budget)
 
 reference = open_run(runs / "minimize")
 rows = [
     "| case | "
     + " | ".join(f"amplitude/h at τ = {t:g}" for t in SAMPLES)
-    + " | τ reached | why it stopped | snaps | Newton its | wall s "
+    + " | τ reached | why it stopped | snaps | Newton its | CPU s | wall s "
     + f"| RMS surface distance from minimize at τ = {TAU_COMPARE:g} / max deflection |",
     "| --- | "
     + " | ".join("---:" for _ in SAMPLES)
@@ -100,7 +100,8 @@ for label, summary in summaries.items():
         f"| {label} | "
         + " | ".join(fmt(a, ".4f") for a in amplitudes)
         + f" | {summary['tau_final']:.5g} | {stop} | {summary['n_snaps']} | "
-        f"{summary['n_newton_iterations']} | {summary['wall_time_s']:.0f} | {fmt(distance)} |"
+        f"{summary['n_newton_iterations']} | {summary['cpu_time_s']:.0f} | "
+        f"{summary['wall_time_s']:.0f} | {fmt(distance)} |"
     )
 table = "\n".join(rows)
 print(table)
