@@ -165,7 +165,7 @@ if not args.quick:
     # why our onset is later than the paper's tau: the size of the imperfection
     lines = [
         "| imperfection amplitude × eq 13 | onset τ (0.1 h) | τ at 1 h | λ/h |",
-        "| ---: | ---: | ---: | ---: | ---: |",
+        "| ---: | ---: | ---: | ---: |",
     ]
     for factor in (0.1, 1.0, 10.0, 100.0):
         label = f"fig2_row2_imperfection{factor:g}"
