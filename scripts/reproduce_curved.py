@@ -78,6 +78,14 @@ PARTS = ("presets", "order", "inner-radius", "snap")
 parser.add_argument(
     "--parts", nargs="+", choices=PARTS, default=PARTS, help="what to run (default: all)"
 )
+ALL_PRESETS = [name for names, _ in FIGURES.values() for name in names]
+parser.add_argument(
+    "--presets",
+    nargs="+",
+    choices=ALL_PRESETS,
+    default=ALL_PRESETS,
+    help="which presets, in this order (default: all; the docs are written only for all)",
+)
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 docs.mkdir(parents=True, exist_ok=True)
@@ -126,9 +134,8 @@ def random_seed_scene(base, overrides, path):
 
 # --- the presets, as they are ---------------------------------------------------------------
 summaries = {}
-for names, _ in FIGURES.values():
-    for name in names if "presets" in args.parts else ():
-        summaries[name] = run_preset(name, runs / name, common, max_cpu_time=args.budget)
+for name in args.presets if "presets" in args.parts else ():
+    summaries[name] = run_preset(name, runs / name, common, max_cpu_time=args.budget)
 
 rows = [
     "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
@@ -156,7 +163,8 @@ for name, s in summaries.items():
 sections = ["## The presets\n\n" + "\n".join(rows) + "\n"]
 print(sections[0])
 
-for figure, (names, columns) in FIGURES.items() if "presets" in args.parts else ():
+complete = "presets" in args.parts and set(args.presets) == set(ALL_PRESETS)
+for figure, (names, columns) in FIGURES.items() if complete else ():
     figure_rows = []
     for name in names:
         scene = load_scene(runs / name / "scene.toml")
@@ -252,7 +260,7 @@ if not args.quick and "snap" in args.parts:
         "## Snap modes past the first snap (figure 8 row 1)\n\n" + "\n".join(lines) + "\n"
     )
 
-if set(args.parts) != set(PARTS):
+if set(args.parts) != set(PARTS) or not complete:
     print("\n".join(sections))
     print("only some --parts were run: curved-results.md left as it is")
     raise SystemExit(0)
