@@ -226,11 +226,11 @@ if not args.quick and "inner-radius" in args.parts:
     sections.append("## Inner radius (figure 7 row 2)\n\n" + "\n".join(lines) + "\n")
 
 if not args.quick and "snap" in args.parts:
-    # --- the two snap modes past the first snap of figure 8 row 1 -------------------------
-    name = "fig8_row1"
-    if name not in summaries:
-        run_preset(name, runs / name, common, max_cpu_time=args.budget)
-    snaps = json.loads((runs / name / "history.json").read_text())["history"].get("snap_tau", [])
+    # --- the two snap modes past the first snap of figure 8 row 1 (2 cells across) -------
+    name, coarse = "fig8_row1", [*common, "grid.cells_per_thickness=2"]
+    run_preset(name, runs / f"{name}_n2", [*coarse, "run.tau_end=0.4"], max_cpu_time=args.budget)
+    history = json.loads((runs / f"{name}_n2" / "history.json").read_text())["history"]
+    snaps = history.get("snap_tau", [])
     lines = [
         "| solver.snap | τ compared | folds | λ/h mean | amplitude / h | Newton its | snaps "
         "| CPU s | RMS surface difference / max deflection |",
@@ -242,7 +242,7 @@ if not args.quick and "snap" in args.parts:
         for mode in ("minimize", "viscous"):
             label = f"{name}_snap_{mode}"
             overrides = [
-                *common,
+                *coarse,
                 f"solver.snap={mode}",
                 f"run.snapshots=[0.1, {tau_compare!r}]",
                 f"run.tau_end={tau_compare!r}",
@@ -257,7 +257,9 @@ if not args.quick and "snap" in args.parts:
                 f"{s['cpu_time_s']:.0f} | {diff:.3f} |"
             )
     sections.append(
-        "## Snap modes past the first snap (figure 8 row 1)\n\n" + "\n".join(lines) + "\n"
+        "## Snap modes past the first snap (figure 8 row 1, 2 cells across the cortex)\n\n"
+        + "\n".join(lines)
+        + "\n"
     )
 
 if set(args.parts) != set(PARTS) or not complete:
