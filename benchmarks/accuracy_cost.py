@@ -88,7 +88,7 @@ def run_case(case: str, cells: int, tolerance: float, out: Path, outputs: bool =
     ]
     if not outputs:
         settings += NO_OUTPUTS
-    cmd = [gridfold_exe(), "run", spec["preset"], "--out", str(out), "--no-progress"]
+    cmd = [gridfold_exe(), "run", spec["preset"], "--out", str(out), "--no-progress", "--overwrite"]
     for s in settings:
         cmd += ["--set", s]
     timing = out.parent / (out.name + ".time")

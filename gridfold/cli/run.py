@@ -8,18 +8,26 @@ import sys
 from pathlib import Path
 
 from .._version import __version__
+from ..io.checkpoint import CheckpointMismatchError
 from ..runs.api import run
+from ..runs.folder import RunFolderError
+from ..runs.lock import FolderLockedError
 from ..scene import SceneError, load_scene
 from ..scene.build import build_setup
+from ..simulation.interrupts import EXIT_CODES, interrupt_name
 from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Run the scene of ``args``; exit code 0 done, 1 failed, 130 interrupted, 2 usage."""
+    """Run the scene of ``args``; exit code 0 done (or finished before, with --resume), 1
+    failed, 130 interrupted by Ctrl-C, 143 by SIGTERM, 2 usage (bad scene, a folder that
+    holds another run or is in use, a checkpoint of another run)."""
     if args.resume:
         out = Path(args.resume)
         if args.scene or args.set:
             return fail("--resume continues DIR with its own scene.toml: give no SCENE or --set")
+        if args.overwrite:
+            return fail("--resume continues the run in DIR, --overwrite replaces it: not both")
         if not (out / "scene.toml").exists():
             return fail(f"--resume {out}: no scene.toml there (not a gridfold run folder)")
     try:
@@ -40,19 +48,30 @@ def run_command(args: argparse.Namespace) -> int:
             f"{settings.tau_end}, stepper {settings.stepper}; outputs in {out}/"
         )
 
-    output = run(
-        scene,
-        out,
-        resume=args.resume is not None,
-        progress=not args.no_progress,
-        announce=announce,
-    )
+    try:
+        output = run(
+            scene,
+            out,
+            resume=args.resume is not None,
+            overwrite=args.overwrite,
+            progress=not args.no_progress,
+            announce=announce,
+        )
+    except (RunFolderError, FolderLockedError, CheckpointMismatchError) as err:
+        return fail(str(err))
+    except KeyboardInterrupt as err:  # outside the stepping (setup, outputs)
+        name = interrupt_name(err)
+        print(f"interrupted by {name}; continue with: gridfold run --resume {out}")
+        return EXIT_CODES[name]
     summary, result, written = output.summary, output.result, output.written
+    if output.already_finished:
+        return _report_finished(out, summary, written)
     if result.interrupted:
         print(
-            f"stopped at tau = {result.tau_final:.5g}; continue with: gridfold run --resume {out}"
+            f"stopped at tau = {result.tau_final:.5g} ({result.stop_reason}); continue with: "
+            f"gridfold run --resume {out}"
         )
-        return 130
+        return EXIT_CODES[result.interrupted_by or "SIGINT"]
     if not result.converged:
         print(
             f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}\n"
@@ -76,6 +95,17 @@ def run_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report_finished(out: Path, summary: dict, written: list[Path]) -> int:
+    """``--resume`` of a run that had finished: say so; exit 0 (1 if it had failed)."""
+    outputs = "; wrote its missing outputs " + ", ".join(p.name for p in written) if written else ""
+    state = "finished" if summary["converged"] else "failed"
+    print(
+        f"{out}: the run {state} at tau = {summary['tau_final']:.5g} "
+        f"({summary['stop_reason']}); nothing to resume{outputs}"
+    )
+    return 0 if summary["converged"] else 1
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``gridfold run`` on an argparse subparsers object."""
     run = subparsers.add_parser("run", help="run a scene (default: the figure 2 row 2 rectangle)")
@@ -89,6 +119,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="override a scene value (repeatable), e.g. growth.gamma_g=2.5e-4",
     )
     run.add_argument("--resume", metavar="DIR", help="continue the stopped run in DIR")
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run the output folder holds (its outputs are deleted first)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=run_command)
     return run

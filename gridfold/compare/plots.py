@@ -8,6 +8,7 @@ import numpy as np
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
+from ..io.atomic import write_figure_atomic
 from .rows import Comparison
 
 
@@ -63,5 +64,5 @@ def plot_overlay(comparison: Comparison, path: str | Path) -> Path:
     verdict = "agree" if comparison.agree else "DIFFER"
     fig.suptitle(f"gridfold vs {Path(comparison.reference_path).name}: {verdict}")
     path = Path(path)
-    fig.savefig(path, dpi=150)
+    write_figure_atomic(path, fig, dpi=150)
     return path

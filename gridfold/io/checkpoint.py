@@ -1,4 +1,6 @@
-"""Checkpoints of a growth run: everything needed to continue it exactly."""
+"""Checkpoints of a growth run: everything needed to continue it exactly, and what it belongs
+to (the scene's hash, the grid shape, the gridfold version and the run settings), so that a
+resume with anything else is refused."""
 
 from __future__ import annotations
 
@@ -11,6 +13,20 @@ import numpy as np
 from .atomic import write_npz_atomic
 
 CHECKPOINT_NAME = "checkpoint.npz"
+
+
+class CheckpointMismatchError(ValueError):
+    """A checkpoint belongs to another run (scene, grid, gridfold version or settings)."""
+
+
+def differences(recorded: dict, current: dict) -> list[str]:
+    """``"key: checkpoint A, now B"`` for every key whose value differs between two records
+    (a key missing from one side shows as ``None``)."""
+    return [
+        f"{key}: checkpoint {recorded.get(key)!r}, now {current.get(key)!r}"
+        for key in sorted(set(recorded) | set(current))
+        if recorded.get(key) != current.get(key)
+    ]
 
 
 @dataclass
@@ -35,6 +51,9 @@ class Checkpoint:
         Per-step records so far (lists of equal length).
     settings : dict
         The run settings, to refuse a resume with different ones.
+    identity : dict
+        What the run is: ``scene_hash`` (None for a run not made from a scene),
+        ``grid_shape``, ``gridfold_version``; a resume with another one is refused.
     """
 
     tau: float
@@ -46,6 +65,29 @@ class Checkpoint:
     counters: dict = field(default_factory=dict)
     history: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
+    identity: dict = field(default_factory=dict)
+
+    @property
+    def initial(self) -> bool:
+        """Whether this is the checkpoint of the initial state (tau = 0, no step taken)."""
+        return self.tau == 0 and not self.counters.get("steps", 0)
+
+    def check(self, identity: dict, settings: dict, folder) -> None:
+        """Refuse to continue another run.
+
+        Raises
+        ------
+        CheckpointMismatchError
+            Naming each item of ``identity`` and ``settings`` that differs from the record.
+        """
+        changed = differences(self.identity, identity) + differences(self.settings, settings)
+        if changed:
+            msg = (
+                f"cannot resume {folder}: its checkpoint belongs to another run ("
+                + "; ".join(changed)
+                + ")"
+            )
+            raise CheckpointMismatchError(msg)
 
     def save(self, folder) -> Path:
         meta = {
@@ -53,6 +95,7 @@ class Checkpoint:
             "dt": self.dt,
             "counters": self.counters,
             "settings": self.settings,
+            "identity": self.identity,
         }
         history = {f"history_{k}": np.asarray(v, dtype=float) for k, v in self.history.items()}
         return write_npz_atomic(
@@ -88,4 +131,5 @@ class Checkpoint:
                 meta["counters"],
                 history,
                 meta["settings"],
+                meta.get("identity", {}),
             )

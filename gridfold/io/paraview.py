@@ -11,8 +11,6 @@ written atomically (temporary file in the same folder, then :func:`os.replace`).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -20,7 +18,7 @@ import meshio
 import numpy as np
 
 from ..grids import MaterialGrid
-from .atomic import _atomic
+from .atomic import _atomic, atomic_path
 from .fields import FIELD_LABELS, RunFields
 
 PARAVIEW_DIR = "paraview"
@@ -35,14 +33,8 @@ def step_name(index: int) -> str:
 
 
 def _write_vtu_atomic(path: Path, mesh: meshio.Mesh) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         meshio.write(tmp, mesh, file_format="vtu")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _pvd_text(times, files) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 from matplotlib.animation import FFMpegWriter, PillowWriter
 
 from ..grids import MaterialGrid
+from ..io.atomic import atomic_path
 from ._data import RunFields
 from .panels import _update, panel_artists
 
@@ -76,7 +77,7 @@ def animate(
     # Fix the constrained layout of the first frame, so all frames have the same geometry.
     panels.figure.canvas.draw()
     panels.figure.set_layout_engine("none")
-    with writer.saving(panels.figure, str(path), dpi):
+    with atomic_path(path) as tmp, writer.saving(panels.figure, str(tmp), dpi):
         for k in frames:
             _update(panels, fields, k, title)
             writer.grab_frame()

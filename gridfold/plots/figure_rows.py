@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from ..grids import MaterialGrid
+from ..io.atomic import write_figure_atomic
 from ..io.fields import FIELD_LABELS
 from ._data import RunFields, closed, interface_nodes
 from .panels import GROWTH_CMAP, STRESS_CMAP
@@ -237,5 +238,5 @@ def plot_figure_rows(
         fig.suptitle(title, fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    write_figure_atomic(path, fig, dpi=dpi)
     return fig

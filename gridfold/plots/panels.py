@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from ..grids import MaterialGrid, RectangleMapping
+from ..io.atomic import write_figure_atomic
 from ._data import RunFields, closed, cortex_thickness, interface_nodes
 
 PANELS = (
@@ -321,5 +322,5 @@ def plot_panels(
     )
     path = Path(run_dir) / "panels.png" if path is None else Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    panels.figure.savefig(path, dpi=dpi)
+    write_figure_atomic(path, panels.figure, dpi=dpi)
     return panels.figure

@@ -11,6 +11,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
 from ..grids import MaterialGrid, RectangleMapping
+from ..io.atomic import write_figure_atomic
 from ._data import RunFields, closed
 
 PROFILE_CMAP = "plasma"
@@ -115,5 +116,5 @@ def plot_surface_profiles(
         ax.set_title(title, fontsize=10)
     path = Path(run_dir) / "surface_profiles.png" if path is None else Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    write_figure_atomic(path, fig, dpi=dpi)
     return fig

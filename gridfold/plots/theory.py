@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..io.atomic import write_figure_atomic
 from ..theory import elastic_wavelength_over_thickness, wavelength_over_thickness
 
 
@@ -34,5 +35,5 @@ def plot_wavelength_curves(
     ax.set_title("Eqs 11-12 (dotted: elastic limit A.9)")
     ax.legend()
     path = Path(path)
-    fig.savefig(path, dpi=150)
+    write_figure_atomic(path, fig, dpi=150)
     return path

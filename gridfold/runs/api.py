@@ -83,9 +83,11 @@ class RunOutput:
         ``newton_iterations``, ``fold_amplitude`` in cortex thicknesses, ``error``).
     result : RunResult or None
         How the run ended and what it cost, for a run made by :func:`run` (None when read
-        back by :func:`open_run`).
+        back by :func:`open_run`, or when :func:`run` with ``resume`` found it finished).
     written : list of pathlib.Path
         The optional outputs written (ParaView, figures, animation).
+    already_finished : bool
+        :func:`run` with ``resume`` found the run finished: it took no step.
     """
 
     path: Path
@@ -94,6 +96,7 @@ class RunOutput:
     history: dict
     result: RunResult | None = None
     written: list[Path] = field(default_factory=list)
+    already_finished: bool = False
 
     @cached_property
     def setup(self) -> GrowthSetup:
@@ -159,6 +162,7 @@ def run(
     *,
     progress: bool = False,
     resume: bool = False,
+    overwrite: bool = False,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
 ) -> RunOutput:
     """Run ``scene`` into the folder ``out`` and return what it wrote.
@@ -177,16 +181,30 @@ def run(
     progress : bool
         Show a progress bar.
     resume : bool
-        Continue the stopped run in ``out`` from its checkpoint.
+        Continue the stopped run in ``out`` from its checkpoint (a finished run is not run
+        again: ``already_finished``).
+    overwrite : bool
+        Replace a run that ``out`` holds (else a new run there is refused).
     announce : callable, optional
         Called with the setup and settings before the run starts.
+
+    Raises
+    ------
+    gridfold.runs.folder.RunFolderError, gridfold.runs.lock.FolderLockedError,
+    gridfold.io.checkpoint.CheckpointMismatchError
+        See :func:`gridfold.runs.scene_run.run_scene`.
     """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     out = Path(tempfile.mkdtemp(prefix="gridfold-run-")) if out is None else Path(out)
     _, result, setup, written = run_scene(
-        scene, out, resume=resume, progress=progress, announce=announce
+        scene, out, resume=resume, overwrite=overwrite, progress=progress, announce=announce
     )
+    if result is None:  # finished before: as open_run reads it
+        output = open_run(out)
+        output.written, output.already_finished = written, True
+        output.setup = setup
+        return output
     summary = json.loads((out / SUMMARY_FILE).read_text(encoding="utf-8"))  # as open_run has it
     output = RunOutput(out, scene, summary, result.history, result, written)
     output.setup = setup  # the setup the run used: no second build

@@ -38,7 +38,8 @@ def run_preset(name: str, out, overrides: Sequence[str] = (), *, quiet: bool = T
     summary = finished_summary(out, scene)
     if summary is not None:
         return summary
-    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out)]
+    # what the folder holds is not this scene's finished run: replace it
+    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out), "--overwrite"]
     command += ["--no-progress"] if quiet else []
     for value in overrides:
         command += ["--set", value]

@@ -11,14 +11,24 @@ from .._version import __version__
 from ..analysis.folds import measure_folds
 from ..analysis.stress_patterns import stress_pattern
 from ..io import write_json_atomic
-from ..io.atomic import write_text_atomic
+from ..io.atomic import remove_temporaries, write_text_atomic
+from ..io.checkpoint import CHECKPOINT_NAME, Checkpoint
 from ..io.fields import RunFields
 from ..io.paraview import write_paraview
 from ..plots import animate, plot_panels, plot_surface_profiles
 from ..plots.figure_rows import Row, plot_figure_rows
 from ..scene.build import build_setup
 from ..simulation import GrowthSetup, RunResult, RunSettings, run_growth
+from ..simulation.interrupts import interrupt_name, sigterm_as_interrupt
 from ..theory import predict
+from .folder import (
+    SUMMARY_FILE,
+    RunFolderError,
+    check_new_run,
+    finished_run,
+    scene_hash,
+)
+from .lock import folder_lock
 
 
 def run_scene(
@@ -26,13 +36,17 @@ def run_scene(
     out_dir,
     *,
     resume: bool = False,
+    overwrite: bool = False,
     progress: bool = True,
     announce: Callable[[GrowthSetup, RunSettings], None] | None = None,
-) -> tuple[dict, RunResult, GrowthSetup, list[Path]]:
+) -> tuple[dict, RunResult | None, GrowthSetup, list[Path]]:
     """Build and run ``scene`` into ``out_dir``: ``scene.toml`` (unless resuming), the run's
     own files, ``summary.json`` and, unless it was interrupted (it can be resumed), the
     outputs the scene asks for (ParaView, figures, animation), of the last converged state
     for a run that failed.
+
+    The folder is locked for the call (:mod:`gridfold.runs.lock`); temporary files a killed
+    run left there are removed first. SIGTERM stops the run as Ctrl-C does.
 
     Parameters
     ----------
@@ -41,7 +55,12 @@ def run_scene(
     out_dir : path
         The run folder.
     resume : bool
-        Continue from the folder's checkpoint.
+        Continue from the folder's checkpoint; a run that finished is not run again (its
+        missing outputs are written, nothing else); a folder whose run was killed before its
+        first checkpoint starts afresh.
+    overwrite : bool
+        For a new run into a folder holding another run: delete that run's outputs first
+        (else refused).
     progress : bool
         Show the progress bar.
     announce : callable, optional
@@ -50,22 +69,120 @@ def run_scene(
     Returns
     -------
     tuple
-        (summary dict, RunResult, GrowthSetup, paths of the optional outputs written).
+        (summary dict, RunResult or None for a run that had already finished, GrowthSetup,
+        paths of the optional outputs written).
+
+    Raises
+    ------
+    RunFolderError
+        The folder is a file, holds another run (without ``overwrite``), or has nothing to
+        resume.
+    gridfold.runs.lock.FolderLockedError
+        Another process is writing to the folder.
+    gridfold.io.checkpoint.CheckpointMismatchError
+        Resuming a checkpoint of another scene, grid, gridfold version or settings.
+    KeyboardInterrupt
+        Ctrl-C, or :class:`~gridfold.simulation.interrupts.Terminated` for SIGTERM, outside
+        the stepping (which returns an interrupted result instead); the summary then says
+        ``interrupted`` unless the run had finished (outputs being written).
     """
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        msg = f"{out} is a file, not a run folder: choose another --out"
+        raise RunFolderError(msg)
+    with sigterm_as_interrupt(), folder_lock(out):
+        remove_temporaries(out)
+        return _run_locked(scene, out, resume, overwrite, progress, announce)
+
+
+def _run_locked(scene, out: Path, resume, overwrite, progress, announce):
+    """:func:`run_scene` once the folder is locked."""
     setup, settings = build_setup(scene)
     settings.progress = progress
+    if resume:
+        summary = finished_run(out, scene.to_dict())
+        if summary is not None:  # finished: no step, no snapshot; only missing outputs
+            written = []
+            if not summary.get("outputs_complete", True):
+                written = _outputs_and_summary(scene, setup, out, summary)
+            return summary, None, setup, written
+        resume = _has_progress(out)
+    else:
+        check_new_run(out, overwrite)
     if not resume:
         write_text_atomic(out / "scene.toml", scene.to_toml())
     if announce is not None:
         announce(setup, settings)
-    result = run_growth(setup, settings, out, resume=resume)
-    summary = summarize(scene, setup, result)
-    write_json_atomic(out / "summary.json", summary)
+    try:
+        result = run_growth(
+            setup, settings, out, resume=resume, scene_hash=scene_hash(scene.to_dict())
+        )
+        summary = summarize(scene, setup, result)
+    except KeyboardInterrupt as err:  # before or after the stepping: still resumable
+        write_json_atomic(out / SUMMARY_FILE, interrupted_summary(scene, out, err))
+        raise
     written = []
-    if not result.interrupted:  # a failed run ends fields.h5 with its last converged state
-        written = write_outputs(scene, setup, out)
+    if result.interrupted:
+        summary["outputs_complete"] = False
+        write_json_atomic(out / SUMMARY_FILE, summary)
+    else:  # a failed run ends fields.h5 with its last converged state
+        written = _outputs_and_summary(scene, setup, out, summary)
     return summary, result, setup, written
+
+
+def _has_progress(out: Path) -> bool:
+    """Whether a folder to resume holds a checkpoint (False: the run was killed before its
+    first one, it starts afresh).
+
+    Raises
+    ------
+    RunFolderError
+        If it holds snapshots but no checkpoint, or no scene.
+    """
+    if (out / CHECKPOINT_NAME).exists():
+        return True
+    if (out / "fields.h5").exists():
+        msg = f"cannot resume {out}: it has fields.h5 but no {CHECKPOINT_NAME} (give --overwrite)"
+        raise RunFolderError(msg)
+    if not (out / "scene.toml").exists():
+        msg = f"nothing to resume in {out}: no scene.toml (not a gridfold run folder)"
+        raise RunFolderError(msg)
+    return False
+
+
+def _outputs_and_summary(scene, setup: GrowthSetup, out: Path, summary: dict) -> list[Path]:
+    """``summary.json`` saying the outputs are pending, the outputs, then ``summary.json``
+    saying they are complete (a kill in between leaves a run whose resume writes them)."""
+    pending = scene.output.paraview or scene.output.figures or scene.output.animation
+    summary["outputs_complete"] = not pending
+    write_json_atomic(out / SUMMARY_FILE, summary)
+    if not pending:
+        return []
+    written = write_outputs(scene, setup, out)
+    summary["outputs_complete"] = True
+    write_json_atomic(out / SUMMARY_FILE, summary)
+    return written
+
+
+def interrupted_summary(scene, out, err: BaseException) -> dict:
+    """The summary of a run interrupted outside its stepping (``interrupted``, where its
+    checkpoint stands)."""
+    try:
+        checkpoint = Checkpoint.load(out)
+        tau = checkpoint.tau
+    except (OSError, ValueError, KeyError):
+        tau = 0.0
+    name = interrupt_name(err)
+    return {
+        "gridfold_version": __version__,
+        "scene": scene.to_dict(),
+        "tau_final": tau,
+        "converged": False,
+        "interrupted": True,
+        "interrupted_by": name,
+        "stop_reason": f"interrupted by {name} outside the stepping",
+        "outputs_complete": False,
+    }
 
 
 def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
@@ -104,6 +221,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         else stress_pattern(setup.grid, result.positions, stress, setup.cortex_thickness),
         "converged": result.converged,
         "interrupted": result.interrupted,
+        "interrupted_by": result.interrupted_by,
         "stop_reason": result.stop_reason,
         "n_equilibrium_solves": result.counters.get("equilibrium_solves"),
         "n_newton_iterations": result.counters.get("newton_iterations"),

@@ -144,7 +144,14 @@ class ContactStatistics:
 
 
 class Checkpointer:
-    """Write a checkpoint every ``every`` accepted steps (and on request)."""
+    """Write a checkpoint every ``every`` accepted steps of the run (counted from its start,
+    over resumes) and on request.
+
+    A periodic checkpoint also makes the equilibrium solver drop its kept factorisation
+    (modified Newton), so that the steps after it do not depend on a factorisation a resumed
+    run would not have: a run resumed from a periodic checkpoint takes the same steps as the
+    uninterrupted run, to round-off.
+    """
 
     def __init__(
         self,
@@ -155,7 +162,9 @@ class Checkpointer:
         every: int = 10,
         offsets: dict | None = None,
         stability: Stability | None = None,
+        identity: dict | None = None,
     ):
+        self.identity = identity or {}
         self.stability = stability
         self.folder = folder
         self.offsets = offsets or {}
@@ -178,16 +187,18 @@ class Checkpointer:
             self.counters(),
             {},
             self.settings,
+            self.identity,
         )
         self.accepted += 1
-        if self.accepted % self.every == 0:
+        if self.snapshot.counters["steps"] % self.every == 0:
             self.write()
+            pde.newton.forget_factorization()
         return None
 
     def counters(self) -> dict:
         info = self.solver.info
         return {
-            k: int(info[k]) + int(self.offsets.get(k, 0))
+            k: int(info.get(k, 0)) + int(self.offsets.get(k, 0))
             for k in (
                 "steps",
                 "rejected",

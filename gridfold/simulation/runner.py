@@ -30,6 +30,7 @@ from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
 from ..mechanics.contact import ContactParameters, SurfaceContact
+from .interrupts import sigterm_as_interrupt
 from .monitors import Checkpointer, ContactStatistics, History, Progress, Stability
 
 
@@ -61,6 +62,8 @@ def _runge_kutta_options(settings: RunSettings, setup: GrowthSetup) -> dict:
 #: from the settings.
 STEPPER_OPTIONS = {"implicit-growth": _implicit_options, "runge-kutta": _runge_kutta_options}
 STEPPERS = tuple(STEPPER_OPTIONS)
+#: The steppers whose runs are checkpointed and can be resumed.
+RESUMABLE_STEPPERS = ("implicit-growth",)
 
 
 @contextmanager
@@ -209,6 +212,8 @@ class RunResult:
     out_dir: Path
     tau_onset: float | None = None
     interrupted: bool = False
+    interrupted_by: str | None = None
+    """``"SIGINT"`` (Ctrl-C) or ``"SIGTERM"`` for an interrupted run."""
     dofs: int = 0
     tau_bifurcation: float | None = None
     bifurcation_wavelength: float | None = None
@@ -229,13 +234,22 @@ def run_growth(
     *,
     resume: bool = False,
     onset_threshold: float = 0.1,
+    scene_hash: str | None = None,
 ) -> RunResult:
     """Integrate the growth of ``setup`` and write ``fields.h5``, ``history.json``,
     ``checkpoint.npz`` into ``out_dir``.
 
-    With ``resume=True`` the run continues from ``out_dir/checkpoint.npz`` and takes the same
-    steps as an uninterrupted run would. Ctrl-C stops cleanly: the last accepted step is
-    checkpointed.
+    A checkpoint is written at tau = 0 and every ``settings.checkpoint_every`` accepted steps
+    (counted over the whole run), and at the end of a run that is not interrupted. Each
+    periodic checkpoint starts the equilibrium solver afresh (no factorisation is carried
+    over it), so that with ``resume=True`` the run continues from ``out_dir/checkpoint.npz``
+    and takes the same steps as an uninterrupted run, to round-off. Ctrl-C and SIGTERM stop
+    cleanly (``interrupted``, ``interrupted_by``); the checkpoint then holds the last periodic
+    one, from which a resume is exact.
+
+    ``scene_hash`` identifies the scene the run belongs to; it is recorded in the checkpoint
+    with the grid shape and the gridfold version, and a resume with another one, or other
+    settings, raises :class:`~gridfold.io.checkpoint.CheckpointMismatchError`.
 
     Returns
     -------
@@ -244,7 +258,13 @@ def run_growth(
         the checkpoint); ``tau_onset`` is the first tau where the fold amplitude passes
         ``onset_threshold`` cortex thicknesses.
     """
-    out_dir = Path(out_dir)
+    with sigterm_as_interrupt() as signals:
+        return _run_growth(
+            setup, settings, Path(out_dir), resume, onset_threshold, scene_hash, signals
+        )
+
+
+def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, signals):
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
@@ -263,6 +283,11 @@ def run_growth(
     settings_record = json.loads(
         json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
     )
+    identity = {
+        "scene_hash": scene_hash,
+        "grid_shape": list(setup.grid.shape),
+        "gridfold_version": __version__,
+    }
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     stability = Stability(settings.stability_every)
     state = eq.initial_state()
@@ -270,15 +295,14 @@ def run_growth(
     checkpoint = None
     if resume:
         checkpoint = Checkpoint.load(out_dir)
-        if checkpoint.settings != settings_record:
-            msg = (
-                f"cannot resume {out_dir}: its checkpoint was written with settings "
-                f"{checkpoint.settings}, not {settings_record}"
-            )
-            raise ValueError(msg)
+        checkpoint.check(identity, settings_record, out_dir)
+        if checkpoint.initial:  # killed before the first step: start afresh
+            checkpoint = None
+    if checkpoint is not None:
         tau_start, offsets, dt = checkpoint.tau, checkpoint.counters, checkpoint.dt
         growth = np.exp(checkpoint.log_growth)
         state.data[...] = growth.T.reshape(state.data.shape)
+        eq.op.set_growth(growth[:, 0], growth[:, 1])
         eq.u, eq.velocity = checkpoint.positions.copy(), checkpoint.velocity.copy()
         history.rows = {
             k: list(v) for k, v in checkpoint.history.items() if not k.startswith("stability_")
@@ -288,9 +312,12 @@ def run_growth(
             for k, v in checkpoint.history.items()
             if k.startswith("stability_")
         } or stability.rows
+        stability.accepted = int(offsets.get("steps", 0))
         writer = SnapshotWriter.resume(out_dir / "fields.h5", setup.grid, tau_start)
     else:
         writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
+        if settings.stepper in RESUMABLE_STEPPERS:  # a kill before the first step can resume
+            _initial_checkpoint(eq, state, settings, settings_record, identity).save(out_dir)
 
     def store(field_state, t):
         growth_r, growth_t = eq.growth_arrays(field_state, t)
@@ -299,6 +326,11 @@ def run_growth(
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
         )
 
+    if checkpoint is not None:  # a snapshot due at the checkpoint's tau, if it was not stored
+        if any(abs(t - tau_start) <= 1e-12 for t in settings.snapshots) and not any(
+            abs(t - tau_start) <= 1e-12 for t in writer.times
+        ):
+            store(state, tau_start)
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
@@ -316,6 +348,7 @@ def run_growth(
             settings.checkpoint_every,
             offsets,
             stability,
+            identity,
         )
         solver.monitors = [history, stability, contact, keeper, progress]
     else:
@@ -332,30 +365,39 @@ def run_growth(
                 raise pde.trackers.base.FinishedSimulation(reason)
 
         trackers.append(pde.CallbackTracker(watch, interrupts=settings.dt_max / 10))
-    controller = Controller(solver, t_range=(tau_start, settings.tau_end), tracker=trackers)
+    done = _finished_at_start(checkpoint, history, settings)
     try:
-        with _quiet_controller():
-            final = controller.run(state, dt=dt)
+        if done is not None:  # resumed from the checkpoint a finished run wrote at its end
+            final, successful = state, True
+            history.stop_message = done if done != "tau_end" else None
+        else:
+            controller = Controller(solver, t_range=(tau_start, settings.tau_end), tracker=trackers)
+            with _quiet_controller():
+                final = controller.run(state, dt=dt)
+            successful = controller.info["successful"]
     except Exception as err:  # a failed solve is reported, the last good state is kept
         converged, error = False, f"{type(err).__name__}: {err}"
-        final = None
+        final, successful = None, True
     finally:
         progress.close()
-        if keeper is not None:
-            keeper.write()
-    interrupted = False
+    interrupted = final is not None and not successful
+    if keeper is not None and not interrupted:  # an interrupt keeps the last periodic one
+        keeper.write()
     if final is not None:
         last_step = history.rows["tau"][-1] if history.rows["tau"] else tau_start
-        if not controller.info["successful"]:  # Ctrl-C (py-pde catches KeyboardInterrupt)
+        if interrupted:  # Ctrl-C or SIGTERM (py-pde catches KeyboardInterrupt)
             # the state in the stepper may be mid-step: the checkpoint has the last good one
-            stop_reason = str(controller.info["stop_reason"])
-            interrupted, tau_final = True, last_step
+            name = signals.received or "SIGINT"
+            stop_reason = f"interrupted by {name}" + (" (Ctrl-C)" if name == "SIGINT" else "")
+            tau_final = last_step
         elif history.stop_message is not None:  # stopped by it right after an accepted step
             stop_reason, tau_final = history.stop_message, last_step
-            store(final, tau_final)
+            if writer.times[-1:] != [tau_final]:
+                store(final, tau_final)
         else:
             stop_reason, tau_final = "tau_end", settings.tau_end
-            store(final, tau_final)
+            if writer.times[-1:] != [tau_final]:
+                store(final, tau_final)
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
@@ -382,6 +424,7 @@ def run_growth(
         out_dir=out_dir,
         tau_onset=history.onset(onset_threshold),
         interrupted=interrupted,
+        interrupted_by=(signals.received or "SIGINT") if interrupted else None,
         dofs=eq.op.n_free,
         tau_bifurcation=tau_bifurcation,
         bifurcation_wavelength=bifurcation_wavelength,
@@ -394,3 +437,39 @@ def run_growth(
         {"gridfold_version": __version__, "snap_mode": settings.snap, **result.to_dict()},
     )
     return result
+
+
+def _initial_checkpoint(eq, state, settings, settings_record, identity) -> Checkpoint:
+    """The checkpoint of the initial state (tau = 0, no step taken): a resume from it starts
+    the run afresh."""
+    growth = np.stack(eq.growth_arrays(state, 0.0), axis=1)
+    return Checkpoint(
+        0.0,
+        np.log(growth),
+        np.zeros_like(growth),
+        eq.u.copy(),
+        np.zeros_like(eq.u),
+        float(settings.dt_initial),
+        {},
+        {},
+        settings_record,
+        identity,
+    )
+
+
+def _finished_at_start(checkpoint, history: History, settings: RunSettings) -> str | None:
+    """Why a run resumed from ``checkpoint`` has nothing left to do (``"tau_end"`` or the stop
+    message of ``stop_fold_amplitude``), None if it has: a run killed after its final
+    checkpoint but before its last files."""
+    if checkpoint is None:
+        return None
+    if checkpoint.tau >= settings.tau_end * (1 - 1e-14):
+        return "tau_end"
+    amplitude = history.rows["fold_amplitude"][-1:] or [0.0]
+    stop = settings.stop_fold_amplitude
+    if stop is not None and amplitude[0] >= stop:
+        return (
+            f"fold amplitude {amplitude[0]:.3g} h reached stop_fold_amplitude {stop:g} h at "
+            f"tau = {checkpoint.tau:.6g}"
+        )
+    return None

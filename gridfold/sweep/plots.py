@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from ..io.atomic import write_figure_atomic
 from ..theory import elastic_wavelength_over_thickness, wavelength_over_thickness
 from .plan import Axis
 from .table import cell_text
@@ -60,7 +61,7 @@ def plot_sweep_wavelengths(rows: Sequence[dict], path: str | Path) -> Path:
     ax.set_title("Sweep against eqs 11-12 (dotted: elastic limit A.9)")
     ax.legend(fontsize="small")
     path = Path(path)
-    fig.savefig(path, dpi=150)
+    write_figure_atomic(path, fig, dpi=150)
     return path
 
 
@@ -135,7 +136,7 @@ def plot_phase_map(rows: Sequence[dict], axes: Sequence[Axis], path: str | Path)
         ax.set_ylim(edges_y[0], edges_y[-1])
     fig.suptitle("Sweep phase map (hatched: no fold by tau_end, lissencephalic; crossed: failed)")
     path = Path(path)
-    fig.savefig(path, dpi=150)
+    write_figure_atomic(path, fig, dpi=150)
     return path
 
 

@@ -25,7 +25,8 @@ def run_scene(scene, out_dir: str | Path, progress: bool = False) -> dict:
     """Run a resolved scene into ``out_dir`` as ``gridfold run`` does; return the summary.
 
     Writes ``scene.toml``, ``fields.h5``, ``history.json``, ``checkpoint.npz``,
-    ``summary.json`` and, for a converged run, the outputs the scene asks for.
+    ``summary.json`` and, for a converged run, the outputs the scene asks for; an earlier
+    run in ``out_dir`` is replaced (the sweep only runs a task again if it did not finish).
 
     Parameters
     ----------
@@ -36,7 +37,7 @@ def run_scene(scene, out_dir: str | Path, progress: bool = False) -> dict:
     progress : bool
         Show the progress bar.
     """
-    return run(scene, out_dir, progress=progress)[0]
+    return run(scene, out_dir, progress=progress, overwrite=True)[0]
 
 
 def run_task(scene_toml: str, out_dir: str) -> dict:
