@@ -52,6 +52,18 @@ def _fields(folder):
         return f["times"][:], f["data"][:], f["displacement"][:]
 
 
+#: Largest difference, relative to the largest value, between the fields of a resumed and an
+#: uninterrupted run: measured 1.2e-12 (the log G of the state is recomputed from G at the
+#: resume, one rounding, carried through the later steps); without the reset of the Newton
+#: solver's kept factorisation at each periodic checkpoint they differ at the Newton
+#: tolerance: 3e-9 (cell fields) and 4e-8 (displacements) measured, other counters.
+ROUND_OFF = 1e-10
+
+
+def _relative_difference(a, b) -> float:
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.max(np.abs(b)))
+
+
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     script, ns = _load_script(tmp_path)
     reference = run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "whole")
@@ -83,11 +95,11 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
 
     t_ref, d_ref, u_ref = _fields(tmp_path / "whole")
     t_res, d_res, u_res = _fields(killed)
-    np.testing.assert_allclose(t_res, t_ref)
-    # same steps after the resume: equal to the Newton tolerance (1e-9 relative)
-    np.testing.assert_allclose(d_res, d_ref, rtol=1e-7, atol=1e-9)
-    np.testing.assert_allclose(u_res, u_ref, rtol=1e-7, atol=1e-10)
-    assert summary["counters"]["steps"] == reference.counters["steps"]
+    np.testing.assert_allclose(t_res, t_ref, rtol=1e-14)
+    # same steps after the resume: equal to round-off (see _relative_difference)
+    assert _relative_difference(d_res, d_ref) < ROUND_OFF
+    assert _relative_difference(u_res, u_ref) < ROUND_OFF
+    assert summary["counters"] == reference.counters
 
 
 def test_resume_refuses_other_settings(tmp_path):
@@ -162,3 +174,95 @@ def test_failed_run_is_reported_and_keeps_the_last_good_state(tmp_path):
     assert "dt_min" in result.stop_reason or "Newton" in result.stop_reason
     summary = json.loads((tmp_path / "fail" / "history.json").read_text())
     assert summary["converged"] is False
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The SCRIPT run with checkpoints every 3 steps, uninterrupted: (namespace, folder, result)."""
+    base = tmp_path_factory.mktemp("uninterrupted")
+    _, ns = _load_script(base)
+    ns["SETTINGS"] = {**ns["SETTINGS"], "checkpoint_every": 3}
+    result = run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), base / "whole")
+    assert result.converged
+    return ns, base / "whole", result
+
+
+def _interrupt_at(monkeypatch, calls: int):
+    """Ctrl-C in the ``calls``-th accepted step (raised from the history monitor)."""
+    from gridfold.simulation.monitors import History
+
+    original, seen = History.__call__, {"n": 0}
+
+    def interrupted(self, pde, record):
+        seen["n"] += 1
+        if seen["n"] == calls:
+            raise KeyboardInterrupt
+        return original(self, pde, record)
+
+    monkeypatch.setattr(History, "__call__", interrupted)
+
+
+@pytest.mark.parametrize("cuts", [(1,), (5,), (2, 11, 7)])
+def test_interrupted_runs_resume_to_the_uninterrupted_result(
+    tmp_path, monkeypatch, uninterrupted, cuts
+):
+    """Ctrl-C at these steps (counted from each start); the checkpoint is the last periodic
+    one (every 3 steps) or the one at tau = 0, and the resumed run is the uninterrupted one."""
+    ns, whole, reference = uninterrupted
+    settings = RunSettings(**ns["SETTINGS"])
+    for k, cut in enumerate(cuts):
+        with monkeypatch.context() as patch:
+            _interrupt_at(patch, cut)
+            result = run_growth(ns["setup"](), settings, tmp_path / "cut", resume=k > 0)
+        assert result.interrupted and result.interrupted_by == "SIGINT"
+        checkpoint = Checkpoint.load(tmp_path / "cut")
+        assert checkpoint.counters.get("steps", 0) % 3 == 0
+        assert checkpoint.initial == (checkpoint.counters.get("steps", 0) == 0)
+    result = run_growth(ns["setup"](), settings, tmp_path / "cut", resume=True)
+    assert result.converged and result.counters == reference.counters
+    t_ref, d_ref, u_ref = _fields(whole)
+    t_res, d_res, u_res = _fields(tmp_path / "cut")
+    assert result.history.keys() == reference.history.keys()
+    assert result.history["newton_iterations"] == reference.history["newton_iterations"]
+    for key in ("tau", "fold_amplitude"):  # measured 1.4e-11, 8.5e-12 (4e-9, 3e-8 without
+        # the factorisation reset at checkpoints)
+        assert _relative_difference(result.history[key], reference.history[key]) < ROUND_OFF
+    # dtau of a step cut to land on a snapshot is a difference of two tau, the error estimate
+    # a difference of two rates: the round-off above, amplified by the cancellation (measured
+    # 2.0e-10 and 3.5e-10; 6e-8 and 7e-7 without the reset)
+    for key in ("dtau", "error"):
+        assert _relative_difference(result.history[key], reference.history[key]) < 1e-8
+    t_ref, d_ref, u_ref = _fields(whole)
+    t_res, d_res, u_res = _fields(tmp_path / "cut")
+    np.testing.assert_array_equal(t_res, t_ref)
+    assert _relative_difference(d_res, d_ref) < ROUND_OFF
+    assert _relative_difference(u_res, u_ref) < ROUND_OFF
+
+
+def test_a_checkpoint_at_tau_zero_is_written_before_the_first_step(tmp_path, monkeypatch):
+    _, ns = _load_script(tmp_path)
+    _interrupt_at(monkeypatch, 1)
+    result = run_growth(ns["setup"](), RunSettings(**ns["SETTINGS"]), tmp_path / "run")
+    assert result.interrupted and result.tau_final == 0.0
+    checkpoint = Checkpoint.load(tmp_path / "run")
+    assert checkpoint.initial and checkpoint.tau == 0.0
+    np.testing.assert_array_equal(checkpoint.log_growth, 0.0)
+    assert checkpoint.identity["grid_shape"] == list(ns["setup"]().grid.shape)
+
+
+@pytest.mark.parametrize("stop", ["tau_end", "stop_fold_amplitude"])
+def test_resuming_a_run_killed_after_its_last_checkpoint_takes_no_step(tmp_path, stop):
+    """Killed after its final checkpoint, before history.json: the resume finds the run at its
+    end and takes no step; fields.h5 gets no second final snapshot."""
+    _, ns = _load_script(tmp_path)
+    extra = {"tau_end": 0.006} if stop == "tau_end" else {"stop_fold_amplitude": 1e-3}
+    settings = RunSettings(**{**ns["SETTINGS"], **extra})
+    first = run_growth(ns["setup"](), settings, tmp_path / "run")
+    assert first.converged and (stop == "tau_end") == (first.stop_reason == "tau_end")
+    (tmp_path / "run" / "history.json").unlink()
+    times_before = _fields(tmp_path / "run")[0]
+    again = run_growth(ns["setup"](), settings, tmp_path / "run", resume=True)
+    assert again.counters == first.counters and again.stop_reason == first.stop_reason
+    assert again.tau_final == first.tau_final
+    np.testing.assert_array_equal(_fields(tmp_path / "run")[0], times_before)
+    assert (tmp_path / "run" / "history.json").exists()
