@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from gridfold.cli import main
@@ -26,6 +27,8 @@ TINY = [
     "output.figures=false",
     "--no-progress",
 ]
+
+SHORT = ["--set", "run.tau_end=0.01", "--set", "run.snapshots=[]"]
 
 SUMMARY_KEYS = {
     "scene",
@@ -92,41 +95,202 @@ def test_scenes_show_and_theory(capsys):
     assert prediction["wavelength_over_thickness"] == pytest.approx(12.7724, rel=1e-4)
 
 
-def test_ctrl_c_leaves_a_resumable_run(tmp_path):
+def _gridfold(*argv: str) -> list[str]:
+    return [sys.executable, "-m", "gridfold.cli", *argv]
+
+
+ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
+
+
+def _stamp(folder) -> dict:
+    """Bytes and modification time of every file in a run folder."""
+    return {
+        p.name: (p.read_bytes(), p.stat().st_mtime_ns)
+        for p in sorted(folder.iterdir())
+        if p.is_file()
+    }
+
+
+def _wait_for_step(out, deadline_s=120):
+    """Wait until the run in ``out`` has checkpointed a state after tau = 0."""
+    from gridfold.io.checkpoint import Checkpoint
+
+    deadline = time.time() + deadline_s
+    while time.time() < deadline:
+        try:
+            if Checkpoint.load(out).tau > 0:
+                return
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.02)
+    raise AssertionError(f"no checkpoint after tau = 0 in {out}")
+
+
+@pytest.mark.parametrize(
+    ("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"]
+)
+def test_ctrl_c_and_sigterm_leave_a_resumable_run(tmp_path, signum, code):
     out = tmp_path / "run"
-    cmd = [
-        sys.executable,
-        "-m",
-        "gridfold.cli",
-        "run",
-        "--out",
-        str(out),
-        *TINY,
-        "--set",
-        "run.checkpoint_every=1",
-        "--set",
-        "solver.tolerance=1e-4",
-    ]
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    deadline = time.time() + 120
-    while not (out / "checkpoint.npz").exists() and time.time() < deadline:
-        time.sleep(0.05)
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGINT)
-    stdout, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stdout
-    assert "gridfold run --resume" in stdout
+    steps = ["--set", "run.checkpoint_every=1", "--set", "solver.tolerance=1e-4"]  # many steps
+    cmd = _gridfold("run", "--out", str(out), *TINY, *steps)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    _wait_for_step(out)
+    proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == code, stdout + stderr
+    assert "Traceback" not in stderr
+    name = signal.Signals(signum).name
+    assert f"interrupted by {name}" in stdout and f"gridfold run --resume {out}" in stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and summary["interrupted_by"] == name
+    assert not (out / ".gridfold.lock").exists()
     resumed = subprocess.run(
-        [sys.executable, "-m", "gridfold.cli", "run", "--resume", str(out), "--no-progress"],
-        capture_output=True,
-        text=True,
+        _gridfold("run", "--resume", str(out), "--no-progress"), capture_output=True, text=True
     )
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["converged"] and summary["fold_amplitude_over_thickness"] >= 1.0
+    assert not summary["interrupted"] and summary["interrupted_by"] is None
+
+
+@pytest.mark.parametrize(
+    ("settings", "stop"),
+    [
+        ([*SHORT, "--set", "run.stop_fold_amplitude=null"], "tau_end"),
+        ([], "stop_fold_amplitude"),
+    ],
+)
+def test_resume_of_a_finished_run_takes_no_step(tmp_path, capsys, settings, stop):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), *TINY, *settings]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["stop_reason"] == "tau_end") == (stop == "tau_end")
+    before = _stamp(out)
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "the run finished" in printed and "nothing to resume" in printed
+    assert _stamp(out) == before  # no step, no snapshot, summary.json not rewritten
+
+
+def test_ctrl_c_while_writing_outputs_is_not_swallowed(tmp_path, capsys, monkeypatch):
+    """Ctrl-C in the outputs stops the command (exit 130); the resume writes the outputs
+    and takes no step."""
+    from gridfold.runs import scene_run
+
+    out = tmp_path / "run"
+    argv = ["run", "--out", str(out), *TINY, "--set", "output.paraview=true"]
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as patch:
+        patch.setattr(scene_run, "write_outputs", interrupted)
+        assert main(argv) == 130
+    assert "interrupted by SIGINT" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["converged"] and not summary["interrupted"]
+    assert summary["outputs_complete"] is False and not (out / "fields.pvd").exists()
+    history = (out / "history.json").stat().st_mtime_ns
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 0
+    assert "wrote its missing outputs fields.pvd" in capsys.readouterr().out
+    assert json.loads((out / "summary.json").read_text())["outputs_complete"] is True
+    assert (out / "history.json").stat().st_mtime_ns == history  # no step taken
+
+
+def test_a_new_run_into_a_folder_holding_a_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), *TINY, *SHORT]) == 0
+    (out / "panels_tau0.5.png").write_bytes(b"an earlier run's panel")
+    (out / "paraview").mkdir()
+    (out / "paraview" / "step_0009.vtu").write_text("stale")
+    before = _stamp(out)
+    capsys.readouterr()
+    assert main(["run", "--out", str(out), *TINY]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(out) in err and "--overwrite" in err
+    assert _stamp(out) == before  # refused: nothing touched
+    assert main(["run", "--out", str(out), *TINY, "--overwrite"]) == 0
+    assert not (out / "panels_tau0.5.png").exists() and not (out / "paraview").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop_reason"] != "tau_end"  # the new run's, not the earlier one's
+
+
+@pytest.mark.parametrize(
+    ("edit", "named"),
+    [
+        (["growth.gamma_g=2.5e-4"], ["scene_hash"]),
+        (["grid.cells_per_thickness=3"], ["scene_hash", "grid_shape"]),
+    ],
+)
+def test_resume_after_the_scene_was_edited_is_refused(tmp_path, capsys, edit, named):
+    from gridfold.scene import load_scene
+
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), *TINY, *SHORT]) == 0
+    edited = load_scene(out / "scene.toml", edit).to_toml()
+    (out / "scene.toml").write_text(edited)
+    before = _stamp(out)
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"cannot resume {out}" in err
+    assert all(f"{key}: checkpoint" in err for key in named), err
+    assert ("grid_shape" in err) == ("grid_shape" in named)
+    assert _stamp(out) == before
+
+
+@pytest.mark.slow  # 50 s here: seven processes, each loading gridfold and its kernels
+def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_path, rng):
+    """One run killed five times (SIGTERM or SIGKILL, at seeded random moments), resumed
+    each time, then to its end: the same steps and fields as the uninterrupted run (a kill
+    that lands during start-up, before gridfold handles SIGTERM, exits with -15)."""
+    import h5py
+
+    from gridfold.io.atomic import TEMPORARY_PATTERNS
+
+    settings = [*TINY, "--set", "run.checkpoint_every=4", "--set", "run.snapshots=[0.01, 0.02]"]
+    whole = subprocess.run(
+        _gridfold("run", "--out", str(tmp_path / "whole"), *settings), capture_output=True
+    )
+    assert whole.returncode == 0, whole.stderr
+    out = tmp_path / "killed"
+    codes, killed_mid_run = [], 0
+    for k in range(5):
+        cmd = _gridfold("run", "--out", str(out), *settings)
+        if k:
+            cmd = _gridfold("run", "--resume", str(out), "--no-progress")
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+        if k == 0:  # the first kill once there is a folder to resume
+            while not (out / "scene.toml").exists() and proc.poll() is None:
+                time.sleep(0.01)
+        time.sleep(rng.uniform(0.1, 2.0) if k else rng.uniform(0.0, 1.0))
+        proc.send_signal(signal.SIGKILL if rng.random() < 0.5 else signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=120)
+        codes.append(proc.returncode)
+        assert proc.returncode in (0, 143, -signal.SIGKILL, -signal.SIGTERM), stderr
+        assert b"Traceback" not in stderr
+        killed_mid_run += (
+            proc.returncode in (143, -signal.SIGKILL) and (out / "checkpoint.npz").exists()
+        )
+    final = subprocess.run(
+        _gridfold("run", "--resume", str(out), "--no-progress"), capture_output=True, text=True
+    )
+    assert final.returncode == 0, (codes, final.stderr)
+    assert killed_mid_run >= 2, codes
+    assert not any(p for pattern in TEMPORARY_PATTERNS for p in out.rglob(pattern))
+    assert not (out / ".gridfold.lock").exists()
+
+    def read(folder):
+        with h5py.File(folder / "fields.h5") as f:
+            history = json.loads((folder / "history.json").read_text())
+            return f["times"][:], f["data"][:], f["displacement"][:], history
+
+    t_ref, d_ref, u_ref, h_ref = read(tmp_path / "whole")
+    t_res, d_res, u_res, h_res = read(out)
+    assert h_res["counters"] == h_ref["counters"], codes  # the same steps
+    assert h_res["history"]["newton_iterations"] == h_ref["history"]["newton_iterations"]
+    np.testing.assert_allclose(t_res, t_ref, rtol=1e-12)
+    # equal to round-off, as tests/test_simulation.py measures it (1e-12 of the largest)
+    for resumed, reference in ((d_res, d_ref), (u_res, u_ref)):
+        assert np.max(np.abs(resumed - reference)) < 1e-10 * np.max(np.abs(reference))
