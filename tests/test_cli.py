@@ -153,6 +153,32 @@ def test_ctrl_c_and_sigterm_leave_a_resumable_run(tmp_path, signum, code):
     assert not summary["interrupted"] and summary["interrupted_by"] is None
 
 
+def test_a_run_killed_before_its_first_checkpoint_resumes_from_the_start(tmp_path, capsys):
+    from gridfold.scene import load_scene
+
+    out = tmp_path / "run"
+    out.mkdir()
+    scene = load_scene("default", [a for a in TINY if "=" in a])
+    (out / "scene.toml").write_text(scene.to_toml())  # all a kill during start-up leaves
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["converged"] and summary["n_steps"] > 0
+
+
+@pytest.mark.parametrize(("error", "code"), [("KeyboardInterrupt", 130), ("Terminated", 143)])
+def test_an_interrupt_while_the_scene_loads_is_one_line(capsys, monkeypatch, error, code):
+    from gridfold.cli import run as run_module
+    from gridfold.simulation import interrupts
+
+    def interrupted(*args, **kwargs):
+        raise getattr(interrupts, error, KeyboardInterrupt)()
+
+    monkeypatch.setattr(run_module, "load_scene", interrupted)
+    assert main(["run", "--no-progress"]) == code
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("interrupted by SIG") and len(err.splitlines()) == 1
+
+
 @pytest.mark.parametrize(
     ("settings", "stop"),
     [

@@ -8,13 +8,13 @@ import sys
 from pathlib import Path
 
 from .._version import __version__
-from ..io.checkpoint import CheckpointMismatchError
+from ..io.checkpoint import Checkpoint, CheckpointMismatchError
 from ..runs.api import run
 from ..runs.folder import RunFolderError
 from ..runs.lock import FolderLockedError
 from ..scene import SceneError, load_scene
 from ..scene.build import build_setup
-from ..simulation.interrupts import EXIT_CODES, interrupt_name
+from ..simulation.interrupts import EXIT_CODES, interrupt_name, sigterm_as_interrupt
 from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
 
 
@@ -69,7 +69,8 @@ def run_command(args: argparse.Namespace) -> int:
     if result.interrupted:
         print(
             f"stopped at tau = {result.tau_final:.5g} ({result.stop_reason}); continue with: "
-            f"gridfold run --resume {out}"
+            f"gridfold run --resume {out} (from its checkpoint at tau = "
+            f"{Checkpoint.load(out).tau:.5g})"
         )
         return EXIT_CODES[result.interrupted_by or "SIGINT"]
     if not result.converged:
@@ -93,6 +94,18 @@ def run_command(args: argparse.Namespace) -> int:
         f"scene.toml" + "".join(f", {p.name}" for p in written)
     )
     return 0
+
+
+def run_interruptible(args: argparse.Namespace) -> int:
+    """:func:`run_command` with SIGTERM handled as Ctrl-C from the start: an interrupt while
+    the scene loads is one line and exit code 130 (Ctrl-C) or 143 (SIGTERM), no traceback."""
+    with sigterm_as_interrupt():
+        try:
+            return run_command(args)
+        except KeyboardInterrupt as err:
+            name = interrupt_name(err)
+            print(f"interrupted by {name} before the run started", file=sys.stderr)
+            return EXIT_CODES[name]
 
 
 def _report_finished(out: Path, summary: dict, written: list[Path]) -> int:
@@ -125,5 +138,5 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="replace the run the output folder holds (its outputs are deleted first)",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.set_defaults(func=run_command)
+    run.set_defaults(func=run_interruptible)
     return run
