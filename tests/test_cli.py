@@ -199,6 +199,17 @@ def test_resume_of_a_finished_run_takes_no_step(tmp_path, capsys, settings, stop
     assert _stamp(out) == before  # no step, no snapshot, summary.json not rewritten
 
 
+def test_resume_of_a_failed_run_says_so_and_takes_no_step(tmp_path, capsys):
+    out = tmp_path / "run"
+    failing = ["--set", "solver.newton_tol=1e-30", "--set", "solver.snap=off"]
+    assert main(["run", "--out", str(out), *TINY, *failing]) == 1
+    before = _stamp(out)
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 1
+    assert "the run failed at tau" in capsys.readouterr().out
+    assert _stamp(out) == before
+
+
 def test_ctrl_c_while_writing_outputs_is_not_swallowed(tmp_path, capsys, monkeypatch):
     """Ctrl-C in the outputs stops the command (exit 130); the resume writes the outputs
     and takes no step."""

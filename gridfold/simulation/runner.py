@@ -103,7 +103,9 @@ class RunSettings:
     dt_min : float
         Smallest step: a step that fails below it ends the run (last converged state kept).
     checkpoint_every : int
-        Accepted steps between checkpoints.
+        Accepted steps between checkpoints, counted over the whole run (across resumes); an
+        interrupted run resumes from the last one, and each starts the modified Newton solver
+        afresh (so that the resume is exact).
     stability_every : int
         Accepted steps between evaluations of the smallest tangent eigenvalue at frozen
         growth (the bifurcation estimate); 0: never (each costs about one factorisation).
