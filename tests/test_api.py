@@ -105,3 +105,15 @@ def test_plots_are_callable_on_a_result(tiny_run, tmp_path):
     assert len(figure.axes) >= 2
     tiny_run.plot_surface_profiles(tmp_path / "profiles.png")
     assert (tmp_path / "profiles.png").stat().st_size > 0
+
+
+def test_a_run_into_a_run_folder_is_refused_and_a_resume_of_a_finished_one_returns_it(tiny_run):
+    from gridfold.runs.folder import RunFolderError
+
+    summary = (tiny_run.path / "summary.json").read_bytes()
+    with pytest.raises(RunFolderError, match="already holds a run"):
+        gridfold.run(tiny_run.scene, out=tiny_run.path)
+    again = gridfold.run(tiny_run.scene, out=tiny_run.path, resume=True)
+    assert again.already_finished and again.result is None and again.written == []
+    assert again.summary == tiny_run.summary and again.history == tiny_run.history
+    assert (tiny_run.path / "summary.json").read_bytes() == summary
