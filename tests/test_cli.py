@@ -277,6 +277,13 @@ def test_resume_after_the_scene_was_edited_is_refused(tmp_path, capsys, edit, na
     assert _stamp(out) == before
 
 
+def _locked_by(out, pid: int) -> bool:
+    try:
+        return json.loads((out / ".gridfold.lock").read_text())["pid"] == pid
+    except (OSError, ValueError, KeyError):
+        return False
+
+
 @pytest.mark.slow  # 50 s here: seven processes, each loading gridfold and its kernels
 def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_path, rng):
     """One run killed five times (SIGTERM or SIGKILL, at seeded random moments), resumed
@@ -285,6 +292,7 @@ def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_pat
     import h5py
 
     from gridfold.io.atomic import TEMPORARY_PATTERNS
+    from gridfold.io.checkpoint import Checkpoint
 
     settings = [*TINY, "--set", "run.checkpoint_every=4", "--set", "run.snapshots=[0.01, 0.02]"]
     whole = subprocess.run(
@@ -292,29 +300,37 @@ def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_pat
     )
     assert whole.returncode == 0, whole.stderr
     out = tmp_path / "killed"
-    codes, killed_mid_run = [], 0
+    codes, progress = [], [0]  # exit codes; steps in the checkpoint after each process
     for k in range(5):
         cmd = _gridfold("run", "--out", str(out), *settings)
         if k:
             cmd = _gridfold("run", "--resume", str(out), "--no-progress")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
-        if k == 0:  # the first kill once there is a folder to resume
-            while not (out / "scene.toml").exists() and proc.poll() is None:
-                time.sleep(0.01)
-        time.sleep(rng.uniform(0.1, 2.0) if k else rng.uniform(0.0, 1.0))
+        # kill once it runs: a folder to resume (the first), the folder locked (the others)
+        while proc.poll() is None and not (
+            (out / "scene.toml").exists() if k == 0 else _locked_by(out, proc.pid)
+        ):
+            time.sleep(0.01)
+        time.sleep(rng.uniform(0.0, 1.5))
         proc.send_signal(signal.SIGKILL if rng.random() < 0.5 else signal.SIGTERM)
         _, stderr = proc.communicate(timeout=120)
         codes.append(proc.returncode)
         assert proc.returncode in (0, 143, -signal.SIGKILL, -signal.SIGTERM), stderr
         assert b"Traceback" not in stderr
-        killed_mid_run += (
-            proc.returncode in (143, -signal.SIGKILL) and (out / "checkpoint.npz").exists()
-        )
+        saved = (out / "checkpoint.npz").exists()  # not if killed before the one at tau = 0
+        progress.append(Checkpoint.load(out).counters.get("steps", 0) if saved else 0)
     final = subprocess.run(
         _gridfold("run", "--resume", str(out), "--no-progress"), capture_output=True, text=True
     )
     assert final.returncode == 0, (codes, final.stderr)
-    assert killed_mid_run >= 2, codes
+    steps = json.loads((out / "history.json").read_text())["counters"]["steps"]
+    # killed while stepping: progress in that process, the run not at its end
+    stepping = [
+        code
+        for code, before, after in zip(codes, progress, progress[1:], strict=True)
+        if code in (143, -signal.SIGKILL) and before < after < steps
+    ]
+    assert len(stepping) >= 2, (codes, progress)
     assert not any(p for pattern in TEMPORARY_PATTERNS for p in out.rglob(pattern))
     assert not (out / ".gridfold.lock").exists()
 

@@ -178,3 +178,12 @@ def test_a_finished_run_and_its_outputs(tmp_path, summary, run, complete):
     assert (finished_summary(tmp_path, scene) is not None) == complete
     other = load_scene("default", [*TINY, "growth.gamma_g=2.5e-4"]).to_dict()
     assert finished_run(tmp_path, other) is None
+
+
+@pytest.mark.parametrize("where", ["file", "under a file"])
+def test_a_run_folder_that_cannot_be_a_folder_is_a_clear_error(tmp_path, where):
+    (tmp_path / "taken").write_text("x")
+    out = tmp_path / "taken" if where == "file" else tmp_path / "taken" / "run"
+    with pytest.raises(RunFolderError, match=str(out)):
+        scene_run.run_scene(load_scene("default", TINY), out, progress=False)
+    assert (tmp_path / "taken").read_text() == "x"

@@ -28,7 +28,7 @@ from .folder import (
     finished_run,
     scene_hash,
 )
-from .lock import folder_lock
+from .lock import acquire, release
 
 
 def run_scene(
@@ -90,9 +90,18 @@ def run_scene(
     if out.exists() and not out.is_dir():
         msg = f"{out} is a file, not a run folder: choose another --out"
         raise RunFolderError(msg)
-    with sigterm_as_interrupt(), folder_lock(out):
-        remove_temporaries(out)
-        return _run_locked(scene, out, resume, overwrite, progress, announce)
+    with sigterm_as_interrupt():
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            lock = acquire(out)
+        except OSError as err:  # under a file, not writable
+            msg = f"cannot write to the run folder {out}: {err.strerror or err}"
+            raise RunFolderError(msg) from err
+        try:
+            remove_temporaries(out)
+            return _run_locked(scene, out, resume, overwrite, progress, announce)
+        finally:
+            release(lock)
 
 
 def _run_locked(scene, out: Path, resume, overwrite, progress, announce):
