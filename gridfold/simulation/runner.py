@@ -32,6 +32,7 @@ from ..mechanics import Dirichlet, Material, NewtonSolver
 from ..mechanics.contact import ContactParameters, SurfaceContact
 from .interrupts import sigterm_as_interrupt
 from .monitors import Checkpointer, ContactStatistics, History, Progress, Stability
+from .resume import finished_at_start, initial_checkpoint, restore, snapshot_due
 
 
 def _implicit_options(settings: RunSettings, setup: GrowthSetup) -> dict:
@@ -302,24 +303,13 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             checkpoint = None
     if checkpoint is not None:
         tau_start, offsets, dt = checkpoint.tau, checkpoint.counters, checkpoint.dt
-        growth = np.exp(checkpoint.log_growth)
-        state.data[...] = growth.T.reshape(state.data.shape)
-        eq.op.set_growth(growth[:, 0], growth[:, 1])
-        eq.u, eq.velocity = checkpoint.positions.copy(), checkpoint.velocity.copy()
-        history.rows = {
-            k: list(v) for k, v in checkpoint.history.items() if not k.startswith("stability_")
-        }
-        stability.rows = {
-            k[len("stability_") :]: list(v)
-            for k, v in checkpoint.history.items()
-            if k.startswith("stability_")
-        } or stability.rows
-        stability.accepted = int(offsets.get("steps", 0))
+        restore(checkpoint, eq, state, history, stability)
         writer = SnapshotWriter.resume(out_dir / "fields.h5", setup.grid, tau_start)
     else:
         writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
         if settings.stepper in RESUMABLE_STEPPERS:  # a kill before the first step can resume
-            _initial_checkpoint(eq, state, settings, settings_record, identity).save(out_dir)
+            initial = initial_checkpoint(eq, state, dt, settings_record, identity)
+            initial.save(out_dir)
 
     def store(field_state, t):
         growth_r, growth_t = eq.growth_arrays(field_state, t)
@@ -328,11 +318,8 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
         )
 
-    if checkpoint is not None:  # a snapshot due at the checkpoint's tau, if it was not stored
-        if any(abs(t - tau_start) <= 1e-12 for t in settings.snapshots) and not any(
-            abs(t - tau_start) <= 1e-12 for t in writer.times
-        ):
-            store(state, tau_start)
+    if checkpoint is not None and snapshot_due(settings.snapshots, writer.times, tau_start):
+        store(state, tau_start)
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
@@ -367,7 +354,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
                 raise pde.trackers.base.FinishedSimulation(reason)
 
         trackers.append(pde.CallbackTracker(watch, interrupts=settings.dt_max / 10))
-    done = _finished_at_start(checkpoint, history, settings)
+    done = finished_at_start(checkpoint, history, settings.tau_end, settings.stop_fold_amplitude)
     try:
         if done is not None:  # resumed from the checkpoint a finished run wrote at its end
             final, successful = state, True
@@ -439,39 +426,3 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         {"gridfold_version": __version__, "snap_mode": settings.snap, **result.to_dict()},
     )
     return result
-
-
-def _initial_checkpoint(eq, state, settings, settings_record, identity) -> Checkpoint:
-    """The checkpoint of the initial state (tau = 0, no step taken): a resume from it starts
-    the run afresh."""
-    growth = np.stack(eq.growth_arrays(state, 0.0), axis=1)
-    return Checkpoint(
-        0.0,
-        np.log(growth),
-        np.zeros_like(growth),
-        eq.u.copy(),
-        np.zeros_like(eq.u),
-        float(settings.dt_initial),
-        {},
-        {},
-        settings_record,
-        identity,
-    )
-
-
-def _finished_at_start(checkpoint, history: History, settings: RunSettings) -> str | None:
-    """Why a run resumed from ``checkpoint`` has nothing left to do (``"tau_end"`` or the stop
-    message of ``stop_fold_amplitude``), None if it has: a run killed after its final
-    checkpoint but before its last files."""
-    if checkpoint is None:
-        return None
-    if checkpoint.tau >= settings.tau_end * (1 - 1e-14):
-        return "tau_end"
-    amplitude = history.rows["fold_amplitude"][-1:] or [0.0]
-    stop = settings.stop_fold_amplitude
-    if stop is not None and amplitude[0] >= stop:
-        return (
-            f"fold amplitude {amplitude[0]:.3g} h reached stop_fold_amplitude {stop:g} h at "
-            f"tau = {checkpoint.tau:.6g}"
-        )
-    return None
