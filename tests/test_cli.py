@@ -277,6 +277,21 @@ def test_resume_after_the_scene_was_edited_is_refused(tmp_path, capsys, edit, na
     assert _stamp(out) == before
 
 
+def _steps(out) -> int:
+    """Accepted steps in the checkpoint of ``out`` (0 if there is none yet)."""
+    from gridfold.io.checkpoint import Checkpoint
+
+    try:
+        return Checkpoint.load(out).counters.get("steps", 0)
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def _relative(a, b) -> float:
+    """Largest difference relative to the largest value."""
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
 def _locked_by(out, pid: int) -> bool:
     try:
         return json.loads((out / ".gridfold.lock").read_text())["pid"] == pid
@@ -284,15 +299,14 @@ def _locked_by(out, pid: int) -> bool:
         return False
 
 
-@pytest.mark.slow  # 50 s here: seven processes, each loading gridfold and its kernels
+@pytest.mark.slow  # 65-100 s here: seven processes, each loading gridfold and its kernels
 def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_path, rng):
     """One run killed five times (SIGTERM or SIGKILL, at seeded random moments), resumed
-    each time, then to its end: the same steps and fields as the uninterrupted run (a kill
-    that lands during start-up, before gridfold handles SIGTERM, exits with -15)."""
+    each time, then to its end: the same steps and fields as the uninterrupted run (a
+    SIGTERM that lands during start-up, before gridfold handles it, exits with -15)."""
     import h5py
 
     from gridfold.io.atomic import TEMPORARY_PATTERNS
-    from gridfold.io.checkpoint import Checkpoint
 
     settings = [*TINY, "--set", "run.checkpoint_every=4", "--set", "run.snapshots=[0.01, 0.02]"]
     whole = subprocess.run(
@@ -301,24 +315,31 @@ def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_pat
     assert whole.returncode == 0, whole.stderr
     out = tmp_path / "killed"
     codes, progress = [], [0]  # exit codes; steps in the checkpoint after each process
-    for k in range(5):
+    # where each kill lands: one during start-up, four while stepping (at a random moment
+    # after the process's first checkpoint, so on a slow machine too)
+    moments = rng.permutation(["start-up", "stepping", "stepping", "stepping", "stepping"])
+    for k, moment in enumerate(moments):
         cmd = _gridfold("run", "--out", str(out), *settings)
         if k:
             cmd = _gridfold("run", "--resume", str(out), "--no-progress")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
-        # kill once it runs: a folder to resume (the first), the folder locked (the others)
+        # a folder to resume (the first process), the folder locked (the others)
         while proc.poll() is None and not (
             (out / "scene.toml").exists() if k == 0 else _locked_by(out, proc.pid)
         ):
             time.sleep(0.01)
-        time.sleep(rng.uniform(0.0, 1.5))
+        if moment == "start-up":
+            time.sleep(rng.uniform(0.0, 0.5))
+        else:
+            while proc.poll() is None and _steps(out) <= progress[-1]:
+                time.sleep(0.01)
+            time.sleep(rng.uniform(0.0, 0.2))
         proc.send_signal(signal.SIGKILL if rng.random() < 0.5 else signal.SIGTERM)
         _, stderr = proc.communicate(timeout=120)
         codes.append(proc.returncode)
         assert proc.returncode in (0, 143, -signal.SIGKILL, -signal.SIGTERM), stderr
         assert b"Traceback" not in stderr
-        saved = (out / "checkpoint.npz").exists()  # not if killed before the one at tau = 0
-        progress.append(Checkpoint.load(out).counters.get("steps", 0) if saved else 0)
+        progress.append(_steps(out))
     final = subprocess.run(
         _gridfold("run", "--resume", str(out), "--no-progress"), capture_output=True, text=True
     )
@@ -327,7 +348,7 @@ def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_pat
     # killed while stepping: progress in that process, the run not at its end
     stepping = [
         code
-        for code, before, after in zip(codes, progress, progress[1:], strict=True)
+        for code, before, after in zip(codes, progress[:-1], progress[1:], strict=True)
         if code in (143, -signal.SIGKILL) and before < after < steps
     ]
     assert len(stepping) >= 2, (codes, progress)
@@ -343,7 +364,14 @@ def test_a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run(tmp_pat
     t_res, d_res, u_res, h_res = read(out)
     assert h_res["counters"] == h_ref["counters"], codes  # the same steps
     assert h_res["history"]["newton_iterations"] == h_ref["history"]["newton_iterations"]
-    np.testing.assert_allclose(t_res, t_ref, rtol=1e-12)
-    # equal to round-off, as tests/test_simulation.py measures it (1e-12 of the largest)
+    # the last snapshot is where the step that reached stop_fold_amplitude ended: its tau
+    # carries the round-off of every step size before it (each follows the error estimate, a
+    # difference of two rates), measured 7e-11 relative; the snapshot times are exact
+    np.testing.assert_array_equal(t_res[:-1], t_ref[:-1])
+    np.testing.assert_allclose(t_res[-1], t_ref[-1], rtol=1e-9)
+    # fields equal to round-off, relative to the largest value: measured 1.6e-12 at the
+    # snapshot times, 2.8e-11 at the last state; at the Newton tolerance they would differ
+    # by 3e-9 to 4e-8 (tests/test_simulation.py)
     for resumed, reference in ((d_res, d_ref), (u_res, u_ref)):
-        assert np.max(np.abs(resumed - reference)) < 1e-10 * np.max(np.abs(reference))
+        assert _relative(resumed[:-1], reference[:-1]) < 1e-10
+        assert _relative(resumed[-1], reference[-1]) < 1e-9
