@@ -35,7 +35,7 @@ def test_the_identity_is_saved_and_read_back(tmp_path):
 @pytest.mark.parametrize(
     ("change", "named"),
     [
-        ({"scene_hash": "cd34"}, "scene_hash: checkpoint 'ab12', now 'cd34'"),
+        ({"scene_hash": "cd34"}, "the scene differs from the one it started with"),
         ({"grid_shape": [64, 28]}, "grid_shape: checkpoint [32, 14], now [64, 28]"),
         ({"gridfold_version": "0.2.0"}, "gridfold_version: checkpoint '0.1.0', now '0.2.0'"),
         ({"tolerance": 1e-4}, "tolerance: checkpoint 0.001, now 0.0001"),
@@ -48,13 +48,14 @@ def test_a_resume_of_another_run_is_refused_naming_what_differs(tmp_path, change
         _checkpoint().check(identity, settings, tmp_path)
     message = str(err.value)
     assert f"cannot resume {tmp_path}" in message and named in message
-    assert message.count(": checkpoint ") == 1 and "\n" not in message  # only what differs
+    listed = 0 if "scene_hash" in change else 1  # a hash says little: the scene differs
+    assert message.count(": checkpoint ") == listed and "\n" not in message  # what differs
 
 
 def test_a_checkpoint_without_identity_is_refused(tmp_path):
     old = _checkpoint()
     old.identity = {}
-    with pytest.raises(CheckpointMismatchError, match="scene_hash: checkpoint None"):
+    with pytest.raises(CheckpointMismatchError, match="grid_shape: checkpoint None"):
         old.check(IDENTITY, SETTINGS, tmp_path)
 
 

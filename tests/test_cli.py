@@ -256,8 +256,8 @@ def test_a_new_run_into_a_folder_holding_a_run(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("edit", "named"),
     [
-        (["growth.gamma_g=2.5e-4"], ["scene_hash"]),
-        (["grid.cells_per_thickness=3"], ["scene_hash", "grid_shape"]),
+        (["growth.gamma_g=2.5e-4"], []),
+        (["grid.cells_per_thickness=3"], ["grid_shape"]),
     ],
 )
 def test_resume_after_the_scene_was_edited_is_refused(tmp_path, capsys, edit, named):
@@ -270,9 +270,12 @@ def test_resume_after_the_scene_was_edited_is_refused(tmp_path, capsys, edit, na
     before = _stamp(out)
     capsys.readouterr()
     assert main(["run", "--resume", str(out), "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip()
+    printed = capsys.readouterr()
+    err = printed.err.strip()
     assert len(err.splitlines()) == 1 and f"cannot resume {out}" in err
+    assert "the scene differs from the one it started with (scene.toml edited?)" in err
     assert all(f"{key}: checkpoint" in err for key in named), err
+    assert printed.out == ""  # refused before the run header
     assert ("grid_shape" in err) == ("grid_shape" in named)
     assert _stamp(out) == before
 

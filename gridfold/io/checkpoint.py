@@ -81,6 +81,9 @@ class Checkpoint:
             Naming each item of ``identity`` and ``settings`` that differs from the record.
         """
         changed = differences(self.identity, identity) + differences(self.settings, settings)
+        if self.identity.get("scene_hash") != identity.get("scene_hash"):  # hashes say little
+            changed = [c for c in changed if not c.startswith("scene_hash:")]
+            changed.insert(0, "the scene differs from the one it started with (scene.toml edited?)")
         if changed:
             msg = (
                 f"cannot resume {folder}: its checkpoint belongs to another run ("

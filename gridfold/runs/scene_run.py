@@ -20,6 +20,7 @@ from ..plots.figure_rows import Row, plot_figure_rows
 from ..scene.build import build_setup
 from ..simulation import GrowthSetup, RunResult, RunSettings, run_growth
 from ..simulation.interrupts import interrupt_name, sigterm_as_interrupt
+from ..simulation.runner import checkpoint_records
 from ..theory import predict
 from .folder import (
     SUMMARY_FILE,
@@ -116,6 +117,9 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, announce):
                 written = _outputs_and_summary(scene, setup, out, summary)
             return summary, None, setup, written
         resume = _has_progress(out)
+        if resume:  # refuse another run's checkpoint before announcing anything
+            records = checkpoint_records(setup, settings, scene_hash(scene.to_dict()))
+            Checkpoint.load(out).check(*records, out)
     else:
         check_new_run(out, overwrite)
     if not resume:

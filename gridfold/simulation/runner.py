@@ -230,6 +230,23 @@ class RunResult:
         return data
 
 
+def checkpoint_records(
+    setup: GrowthSetup, settings: RunSettings, scene_hash: str | None
+) -> tuple[dict, dict]:
+    """What a checkpoint of this run records to refuse a resume of another: its identity
+    (scene hash, grid shape, gridfold version) and its settings (without the runtime
+    options), as JSON stores them (tuples become lists)."""
+    identity = {
+        "scene_hash": scene_hash,
+        "grid_shape": list(setup.grid.shape),
+        "gridfold_version": __version__,
+    }
+    settings_record = json.loads(
+        json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
+    )
+    return identity, settings_record
+
+
 def run_growth(
     setup: GrowthSetup,
     settings: RunSettings,
@@ -282,15 +299,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         eq.op.contact = SurfaceContact(
             setup.grid, eq.op.dofs, setup.material.cortex_shear_modulus, setup.contact
         )
-    # as JSON stores it (tuples become lists), to compare with a checkpoint's settings
-    settings_record = json.loads(
-        json.dumps({k: v for k, v in asdict(settings).items() if k not in ("progress", "parallel")})
-    )
-    identity = {
-        "scene_hash": scene_hash,
-        "grid_shape": list(setup.grid.shape),
-        "gridfold_version": __version__,
-    }
+    identity, settings_record = checkpoint_records(setup, settings, scene_hash)
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     stability = Stability(settings.stability_every)
     state = eq.initial_state()
