@@ -49,7 +49,8 @@ def run_preset(
     summary = finished_summary(out, scene)
     if summary is not None:
         return summary
-    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out)]
+    # what the folder holds is not this scene's finished run: replace it
+    command = [sys.executable, "-m", "gridfold.cli", "run", name, "--out", str(out), "--overwrite"]
     command += ["--no-progress"] if quiet else []
     command += [] if max_wall_time is None else ["--max-wall-time", f"{max_wall_time:g}"]
     command += [] if max_cpu_time is None else ["--max-cpu-time", f"{max_cpu_time:g}"]
