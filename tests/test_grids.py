@@ -64,3 +64,23 @@ def test_graded_core_nodes_fit_exactly():
     nodes = graded_core_nodes(1.0, 0.01, 1.2, max_cell=0.1)
     assert nodes[0] == 0 and nodes[-1] == pytest.approx(1.0)
     assert np.diff(nodes).max() <= 0.1 + 1e-12
+
+
+@pytest.mark.parametrize("grading", [1.0, 1.05, 1.1, 1.3, 2.0])
+@pytest.mark.parametrize("first", [0.003, 0.0125, 0.05, 0.3])
+@pytest.mark.parametrize("cap_factor", [None, 1.0, 8.0])
+def test_graded_core_rows_counts_without_building(grading, first, cap_factor):
+    from gridfold.grids.mapping import graded_core_rows
+
+    cap = None if cap_factor is None else cap_factor * first
+    exact = len(graded_core_nodes(0.9, first, grading, max_cell=cap)) - 1
+    assert exact <= graded_core_rows(0.9, first, grading, cap) <= exact + 1
+
+
+def test_graded_core_nodes_refuses_an_absurd_core_at_once():
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match="rows"):
+        graded_core_nodes(1.0, 1e-10, 1.0)
+    assert time.perf_counter() - start < 0.1

@@ -232,7 +232,7 @@ def test_minimal_scene_gets_documented_defaults():
     assert scene.run.stop_fold_amplitude is None
     assert scene.run.checkpoint_every == 10
     out = scene.output
-    assert (out.fields, out.paraview, out.figures, out.animation) == (True, True, True, False)
+    assert (out.paraview, out.figures, out.animation) == (True, True, False)
     assert scene.effects == ()
 
 
@@ -328,7 +328,8 @@ BAD = {
         "4.5",
         "integer",
     ),
-    "int for bool": (_with(("output", "fields"), 1), "output.fields", "1", "true or false"),
+    "int for bool": (_with(("output", "paraview"), 1), "output.paraview", "1", "true or false"),
+    "removed key": (_with(("output", "fields"), True), "output.fields", "true", "always written"),
     "section not a table": (_with(("growth",), 5), "growth", "5", "table"),
     "bad choice": (_with(("geometry", "kind"), "rect"), "geometry.kind", '"rect"', "rectangle"),
     "bad stepper": (_with(("solver", "stepper"), "bdf"), "solver.stepper", '"bdf"', "runge-kutta"),
@@ -658,3 +659,79 @@ def test_unknown_accuracy_preset_is_rejected():
         loads_scene(MINIMAL, ["grid.preset='fast'"])
     assert err.value.path == "grid.preset"
     assert "quick" in str(err.value)
+
+
+# --- every problem at once; preset notes; strings that round-trip -------------------------
+
+
+def test_validation_reports_every_problem_at_once():
+    data = _with(("growth", "gamma_g"), -1.0)
+    data["solver"]["dt_max"] = "fast"
+    data["run"]["tau_end"] = 0.0
+    data["effects"][0]["half_width"] = 5.0
+    data["grid"]["grading"] = 0.5
+    data["bogus"] = {}
+    with pytest.raises(SceneError) as err:
+        Scene.from_dict(data, source="case.toml")
+    lines = str(err.value).splitlines()
+    assert lines[0] == "case.toml: 6 problems:"
+    paths = [p for p, _, _ in err.value.problems]
+    expected = {
+        "growth.gamma_g",
+        "solver.dt_max",
+        "run.tau_end",
+        "effects.0.half_width",
+        "grid.grading",
+        "bogus",
+    }
+    assert set(paths) == expected and len(paths) == 6
+    for path in expected:  # one line each, naming the key
+        assert sum(line.strip().startswith(f"{path} = ") for line in lines[1:]) == 1
+
+
+def test_a_bad_key_is_not_reported_again_by_a_rule_that_reads_it():
+    # dt_initial is bad by itself: the dt_initial <= dt_max rule must not add a second line
+    with pytest.raises(SceneError) as err:
+        loads_scene(MINIMAL, ["solver.dt_initial=-1", "solver.dt_max=1e-3"])
+    assert [p for p, _, _ in err.value.problems] == ["solver.dt_initial"]
+
+
+def test_each_override_is_named_in_its_own_line():
+    with pytest.raises(SceneError) as err:
+        load_scene("default", ["growth.gamma_g=0", "run.tau_end=-1"])
+    lines = str(err.value).splitlines()[1:]
+    assert any("growth.gamma_g" in ln and "override 'growth.gamma_g=0'" in ln for ln in lines)
+    assert any("run.tau_end" in ln and "override 'run.tau_end=-1'" in ln for ln in lines)
+
+
+def test_removed_key_says_why():
+    with pytest.raises(SceneError, match=r"output\.fields = true: unknown key \(removed: fields"):
+        load_scene("default", ["output.fields=true"])
+
+
+def test_default_preset_follows_grid_preset():
+    assert load_scene("default", ["grid.preset=quick"]).grid.cells_per_thickness == 2
+    assert load_scene("default").grid.cells_per_thickness == 4
+
+
+def test_preset_overridden_by_explicit_key_is_noted():
+    scene = load_scene("fig2_row2", ["grid.preset=publication"])  # pins cells_per_thickness = 6
+    assert scene.grid.cells_per_thickness == 6
+    assert any(
+        "grid.cells_per_thickness = 6" in n and 'grid.preset = "publication"' in n and "8" in n
+        for n in scene.notes
+    )
+    assert not load_scene("fig2_row2").notes  # no preset asked for: nothing overridden
+    assert not load_scene("fig6a", ["grid.preset=publication"]).notes  # the preset applies
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["line one\nline two", 'quote " and \\ backslash', "tab\tand\rreturn", "\x00\x1b\x7f", "ünï"],
+)
+def test_strings_with_control_characters_round_trip(text):
+    scene = load_scene("default")
+    scene = dataclasses.replace(scene, meta=dataclasses.replace(scene.meta, description=text))
+    again = loads_scene(scene.to_toml())
+    assert again.meta.description == text
+    assert again == scene

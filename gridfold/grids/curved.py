@@ -236,7 +236,7 @@ def _radial_nodes(b, cortex_thickness, cells_per_thickness, grading, aspect, r_i
     return np.concatenate([core, cortex]), n_cortex
 
 
-def _tangential_cells(span, a, cortex_thickness, cells_per_thickness, aspect, multiple):
+def surface_cells(span, a, cortex_thickness, cells_per_thickness, aspect, multiple):
     """Cells over an angle ``span`` such that the cortex cells at the surface are
     ``aspect`` times wider than high where they are widest: at the minor-axis ends the surface
     arc per dtheta is A and the cell height B dr = h / n (rounded to a multiple of
@@ -288,7 +288,7 @@ def ellipse_grid(
     radial, n_cortex = _radial_nodes(
         b, cortex_thickness, cells_per_thickness, grading, aspect_ratio, inner_radius
     )
-    n_t = tangential_cells or _tangential_cells(
+    n_t = tangential_cells or surface_cells(
         2 * np.pi, a, cortex_thickness, cells_per_thickness, aspect_ratio, 4
     )
     if n_t < 3:
@@ -326,7 +326,7 @@ def ellipsoid_grid(
     radial, n_cortex = _radial_nodes(
         b, cortex_thickness, cells_per_thickness, grading, aspect_ratio, inner_radius
     )
-    n_t = tangential_cells or _tangential_cells(
+    n_t = tangential_cells or surface_cells(
         np.pi, a, cortex_thickness, cells_per_thickness, aspect_ratio, 2
     )
     if n_t < 2:

@@ -10,6 +10,38 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Most core rows :func:`graded_core_nodes` builds: above it (a first cell tiny against the
+#: depth) it refuses at once, where its loop would run for minutes.
+MAX_CORE_ROWS = 10**6
+
+
+def graded_core_rows(
+    core_depth: float, first_cell: float, grading: float, max_cell: float | None = None
+) -> float:
+    """The number of core rows of :func:`graded_core_nodes`, in closed form, without
+    building them: cells ``first_cell · grading^k`` (capped at ``max_cell``) until they add
+    up to ``core_depth``. At least the exact count (one row more where rounding decides);
+    a float, as it may be astronomically large.
+    """
+    if core_depth <= 0 or first_cell <= 0:
+        msg = f"core_depth and first_cell must be > 0, got {core_depth}, {first_cell}"
+        raise ValueError(msg)
+    cap = np.inf if max_cell is None else float(max_cell)
+    depth, log_g = float(core_depth), float(np.log(grading)) if grading > 1 else 0.0
+    if cap <= first_cell:  # every cell is the cap
+        return float(np.ceil(depth / cap)) + 1.0
+    # rows growing geometrically before the cap, and the depth they cover
+    uncapped = np.inf if log_g == 0.0 else max(0.0, np.ceil(np.log(cap / first_cell) / log_g))
+    if log_g == 0.0:
+        covered = np.inf if cap > first_cell else 0.0
+    else:
+        covered = first_cell * np.expm1(min(uncapped, 1e4) * log_g) / (grading - 1)
+    if covered >= depth:
+        if log_g == 0.0:
+            return float(np.ceil(depth / first_cell)) + 1.0
+        return float(np.ceil(np.log1p(depth * (grading - 1) / first_cell) / log_g)) + 1.0
+    return float(uncapped + np.ceil((depth - covered) / cap)) + 1.0
+
 
 def graded_core_nodes(
     core_depth: float, first_cell: float, grading: float, max_cell: float | None = None
@@ -42,6 +74,13 @@ def graded_core_nodes(
         raise ValueError(msg)
     if grading < 1:
         msg = f"grading must be >= 1 (1 = uniform), got {grading}"
+        raise ValueError(msg)
+    rows = graded_core_rows(core_depth, first_cell, grading, max_cell)
+    if rows > MAX_CORE_ROWS:
+        msg = (
+            f"a core of depth {core_depth:g} in cells from {first_cell:g} (grading {grading:g}) "
+            f"needs about {rows:.3g} rows, more than {MAX_CORE_ROWS}: the cells are too small"
+        )
         raise ValueError(msg)
     max_cell = np.inf if max_cell is None else max_cell
     sizes = []

@@ -149,6 +149,14 @@ class MaterialGrid:
         return pde.ScalarField(self.logical, data.reshape(self.shape).copy(), label=label)
 
 
+def rectangle_tangential_cells(
+    length: float, cortex_thickness: float, cells_per_thickness: int, aspect_ratio: float
+) -> int:
+    """Cells along the rectangle: ``aspect_ratio`` times the cortex cell height wide."""
+    dy = cortex_thickness / int(cells_per_thickness)
+    return max(1, round(length / (aspect_ratio * dy)))
+
+
 def rectangle_grid(
     length: float = 2.0,
     core_depth: float = 1.0,
@@ -191,7 +199,7 @@ def rectangle_grid(
     dy = cortex_thickness / n_cortex
     core = graded_core_nodes(core_depth, dy, grading, max_cell=max(dy, 8 * dy * aspect_ratio))
     cortex = core_depth + dy * np.arange(1, n_cortex + 1)
-    n_x = max(1, round(length / (aspect_ratio * dy)))
+    n_x = rectangle_tangential_cells(length, cortex_thickness, n_cortex, aspect_ratio)
     x_nodes = np.linspace(-length / 2, length / 2, n_x + 1)
     mapping = RectangleMapping(x_nodes, np.concatenate([core, cortex]), n_cortex)
     return MaterialGrid.from_mapping(mapping)

@@ -185,9 +185,24 @@ def _from_data(data: dict[str, Any], overrides: Iterable[Any], source: str) -> S
     try:
         return Scene.from_dict(data, source=source)
     except SceneError as err:
-        for text, (path, value) in zip(overrides, parsed, strict=True):
-            dotted = ".".join(map(str, path))
-            if err.path == dotted or err.path.startswith(dotted + "."):
-                shown = text if isinstance(text, str) else f"{dotted}={format_value(value)}"
-                raise SceneError(f"{err} (from override {shown!r})", err.path, err.value) from None
-        raise
+        shown = [
+            text if isinstance(text, str) else f"{'.'.join(map(str, path))}={format_value(value)}"
+            for text, (path, value) in zip(overrides, parsed, strict=True)
+        ]
+        dotted = [".".join(map(str, path)) for path, _ in parsed]
+        problems = []
+        for path, value, text in err.problems:
+            origin = next(
+                (
+                    s
+                    for s, d in zip(shown, dotted, strict=True)
+                    if path == d or path.startswith(d + ".")
+                ),
+                None,
+            )
+            problems.append(
+                (path, value, text if origin is None else f"{text} (from override {origin!r})")
+            )
+        if problems == list(err.problems):
+            raise
+        raise SceneError.combine(problems, f"{source}: " if source else "") from None

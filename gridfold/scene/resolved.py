@@ -49,6 +49,10 @@ class Scene:
     solver: Solver = field(default_factory=Solver)
     contact: Contact = field(default_factory=Contact)
     output: Output = field(default_factory=Output)
+    notes: tuple[str, ...] = field(default=(), compare=False, repr=False)
+    """What a run should say about the scene as it was written (not part of the scene, not
+    in :meth:`to_dict`): an explicit key that overrides its section's preset, physically
+    doubtful settings (:func:`gridfold.scene.physics.check_physics`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "effects", tuple(self.effects))
@@ -74,10 +78,13 @@ class Scene:
     def from_dict(cls, data: dict[str, Any], source: str = "") -> Scene:
         """Validate ``data`` (as read from TOML, or from :meth:`to_dict`) and build the scene.
 
-        Raises :class:`SceneError` naming the first offending key; ``source`` (a file or
-        preset name) prefixes the message.
+        Raises :class:`SceneError` listing every offending key, one per line; ``source``
+        (a file or preset name) prefixes the message. The scene's :attr:`notes` say which
+        explicit keys override a preset and which settings are physically doubtful.
         """
-        return _build(resolve(data, source=source))
+        notes: list[str] = []
+        resolved = resolve(data, source=source, notes=notes)
+        return dataclasses.replace(_build(resolved), notes=tuple(dict.fromkeys(notes)))
 
     def effect(self, name: str) -> Effect | None:
         """The effect of type ``name`` if the scene has it, else None."""

@@ -71,12 +71,51 @@ class SceneError(ValueError):
 
     ``path`` is the dotted key path (``"growth.gamma_g"``, ``"effects.0.amplitude"``) or ``""``
     when the problem is not tied to one key; ``value`` is the offending value (or None).
+    Validation reports every problem of a scene at once: ``problems`` holds one
+    ``(path, value, text)`` per problem (the message lists them one per line; ``path`` and
+    ``value`` are the first one's).
     """
 
-    def __init__(self, message: str, path: str = "", value: Any = None):
+    def __init__(
+        self,
+        message: str,
+        path: str = "",
+        value: Any = None,
+        problems: tuple[tuple[str, Any, str], ...] = (),
+    ):
         super().__init__(message)
         self.path = path
         self.value = value
+        self.problems = tuple(problems) or ((path, value, message),)
+
+    @classmethod
+    def combine(cls, problems: list[tuple[str, Any, str]], prefix: str = "") -> SceneError:
+        """One error for ``problems`` (``(path, value, text)`` each): the text itself for
+        one, else a count and one problem per line; ``prefix`` (``"scene.toml: "``) first."""
+        if len(problems) == 1:
+            message = prefix + problems[0][2]
+        else:
+            message = f"{prefix}{len(problems)} problems:\n" + "\n".join(
+                f"  {text}" for _, _, text in problems
+            )
+        path, value, _ = problems[0]
+        return cls(message, path, value, tuple(problems))
+
+
+#: The escapes of a TOML basic string; other control characters are written as \\uXXXX.
+_TOML_ESCAPES = {
+    "\\": "\\\\",
+    '"': '\\"',
+    "\b": "\\b",
+    "\t": "\\t",
+    "\n": "\\n",
+    "\f": "\\f",
+    "\r": "\\r",
+}
+
+
+def _escape_control(c: str) -> str:
+    return f"\\u{ord(c):04X}" if ord(c) < 0x20 or ord(c) == 0x7F else c
 
 
 def format_value(value: Any) -> str:
@@ -86,7 +125,7 @@ def format_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + "".join(_TOML_ESCAPES.get(c) or _escape_control(c) for c in value) + '"'
     if isinstance(value, float):
         if math.isnan(value):
             return "nan"
@@ -428,10 +467,10 @@ class Run:
 
 @dataclass(frozen=True)
 class Output:
-    """[output]: which outputs to write."""
+    """[output]: which optional outputs to write (``fields.h5`` with the fields at the stored
+    τ is always written: the summary, the figures, ParaView and ``--resume`` read it)."""
 
     section: ClassVar[str] = "output"
-    fields: bool = _key("fields.h5 with the fields at the stored τ", True)
     paraview: bool = _key("ParaView VTU files and a .pvd collection", True)
     figures: bool = _key("PNG panels like the paper's figures", True)
     animation: bool = _key("an animation of the run", False)

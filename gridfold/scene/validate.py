@@ -1,9 +1,11 @@
 """Validation of raw scene data against :mod:`gridfold.scene.schema`.
 
 :func:`resolve` checks everything before any work is done and returns the fully resolved data
-(every key present, defaults filled in, integers in float keys converted). The first problem
-raises one :class:`SceneError` whose message names the key path, the offending value and what
-is allowed.
+(every key present, defaults filled in, integers in float keys converted). Every problem is
+collected, each naming the key path, the offending value and what is allowed, and all of them
+are raised together as one :class:`SceneError` (one problem per line). A rule that involves
+several keys is checked only when each of its keys is valid by itself, so one bad value is
+reported once, not again by every rule that reads it.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from .physics import check_physics
 from .schema import (
     CURVED_KINDS,
     EFFECTS,
@@ -47,12 +50,25 @@ def suggest(word: str, candidates: Any, prefix: str = "") -> str:
 class _Checker:
     def __init__(self, source: str):
         self.prefix = f"{source}: " if source else ""
+        self.problems: list[tuple[str, Any, str]] = []
 
     def fail(self, path: str, value: Any, problem: str, allowed: str = "") -> SceneError:
-        msg = f"{self.prefix}{path} = {format_value(value)}: {problem}"
+        msg = f"{path} = {format_value(value)}: {problem}"
         if allowed:
             msg += f"; allowed: {allowed}"
         return SceneError(msg, path, value)
+
+    def report(self, err: SceneError) -> None:
+        """Record a problem (and go on checking)."""
+        self.problems.extend(err.problems)
+
+    def ok(self, *paths: str) -> bool:
+        """True if no problem was recorded at or under any of ``paths``."""
+        return not any(p == q or p.startswith(q + ".") for p, _, _ in self.problems for q in paths)
+
+    def raise_problems(self) -> None:
+        if self.problems:
+            raise SceneError.combine(self.problems, self.prefix)
 
     def value(self, path: str, value: Any, spec: KeySpec) -> Any:
         allowed = f"{spec.allowed()} ({spec.description})"
@@ -123,43 +139,66 @@ class _Checker:
     def table(
         self, path: str, raw: Any, cls: type, skip: tuple[str, ...] = (), label: str = ""
     ) -> dict:
-        """Check one table against the keys of ``cls``; return it resolved with defaults."""
-        if not isinstance(raw, Mapping):
-            raise self.fail(
-                path,
-                raw,
-                f"wrong type ({_type_name(raw)}), expected a table",
-                f"a table with keys {', '.join(key_specs(cls))}",
-            )
+        """Check one table against the keys of ``cls``; return it resolved with defaults (the
+        default, or None, stands in for a key with a problem)."""
         specs = key_specs(cls)
+        if not isinstance(raw, Mapping):
+            self.report(
+                self.fail(
+                    path,
+                    raw,
+                    f"wrong type ({_type_name(raw)}), expected a table",
+                    f"a table with keys {', '.join(specs)}",
+                )
+            )
+            raw = {}
         for key in raw:
             if key in skip:
                 continue
             if key not in specs:
-                hint = suggest(key, specs, prefix=f"{path}.")
+                hint = _removed(path, key) or suggest(key, specs, prefix=f"{path}.")
                 if not hint:
                     hint = _elsewhere(key, path)
-                raise self.fail(
-                    f"{path}.{key}",
-                    raw[key],
-                    "unknown key" + hint,
-                    "keys of " + (label or f"[{path}]") + ": " + ", ".join(specs),
+                self.report(
+                    self.fail(
+                        f"{path}.{key}",
+                        raw[key],
+                        "unknown key" + hint,
+                        "keys of " + (label or f"[{path}]") + ": " + ", ".join(specs),
+                    )
                 )
         out = {}
         for name, spec in specs.items():
             key_path = f"{path}.{name}"
+            out[name] = spec.default
             if name not in raw:
                 if spec.required:
-                    raise SceneError(
-                        f"{self.prefix}missing required key {key_path} ({spec.description}); "
-                        f"allowed: {spec.allowed()}",
-                        key_path,
-                        None,
+                    self.report(
+                        SceneError(
+                            f"missing required key {key_path} ({spec.description}); "
+                            f"allowed: {spec.allowed()}",
+                            key_path,
+                            None,
+                        )
                     )
-                out[name] = spec.default
-            else:
+                continue
+            try:
                 out[name] = self.value(key_path, raw[name], spec)
+            except SceneError as err:
+                self.report(err)
         return out
+
+
+#: Keys that were removed from the schema, and why (an old scene naming one is told so).
+REMOVED_KEYS = {
+    "output.fields": "fields.h5 is always written: the summary, the figures, ParaView and "
+    "--resume read it",
+}
+
+
+def _removed(path: str, key: str) -> str:
+    why = REMOVED_KEYS.get(f"{path}.{key}")
+    return f" (removed: {why}); leave it out" if why else ""
 
 
 def _type_name(value: Any) -> str:
@@ -187,19 +226,29 @@ def _elsewhere(key: str, here: str) -> str:
     return ""
 
 
-def resolve(data: Any, source: str = "") -> dict[str, Any]:
-    """Validate raw scene data (TOML tables or :meth:`Scene.to_dict` output) and resolve it."""
+def resolve(data: Any, source: str = "", notes: list[str] | None = None) -> dict[str, Any]:
+    """Validate raw scene data (TOML tables or :meth:`Scene.to_dict` output) and resolve it.
+
+    Raises one :class:`SceneError` listing every problem found. ``notes``, if given, receives
+    the remarks about a valid scene that a run should show (a preset value that an explicit
+    key overrides, :func:`gridfold.scene.physics.check_physics`'s warnings).
+    """
     check = _Checker(source)
     if not isinstance(data, Mapping):
-        raise check.fail("", data, "a scene must be a table of sections", "[meta], [geometry], …")
+        check.report(
+            check.fail("", data, "a scene must be a table of sections", "[meta], [geometry], …")
+        )
+        check.raise_problems()
     for name in data:
         if name not in SECTION_ORDER:
             hint = suggest(name, SECTION_ORDER) or _elsewhere(str(name), "")
-            raise check.fail(
-                str(name),
-                data[name],
-                "unknown section" + hint,
-                "sections " + ", ".join(SECTION_ORDER),
+            check.report(
+                check.fail(
+                    str(name),
+                    data[name],
+                    "unknown section" + hint,
+                    "sections " + ", ".join(SECTION_ORDER),
+                )
             )
     out: dict[str, Any] = {}
     for name in SECTION_ORDER:
@@ -207,66 +256,170 @@ def resolve(data: Any, source: str = "") -> dict[str, Any]:
             continue
         out[name] = check.table(name, data.get(name, {}), SECTIONS[name])
         if name in PRESETS:  # explicit keys win; the preset fills the others
+            raw = data.get(name, {})
             for key, value in PRESETS[name][out[name]["preset"]].items():
                 if out[name][key] is None:
                     out[name][key] = value
+                elif notes is not None and isinstance(raw, Mapping) and "preset" in raw:
+                    if out[name][key] != value:
+                        notes.append(
+                            f"{name}.{key} = {format_value(out[name][key])} (set by the "
+                            f"scene) wins over {name}.preset = {format_value(raw['preset'])}, "
+                            f"which gives {format_value(value)}"
+                        )
     out["effects"] = _effects(check, data.get("effects", []))
     _fit(check, data, out)
+    check.raise_problems()
+    check_physics(check, out, notes)
+    check.raise_problems()
     return {name: out[name] for name in SECTION_ORDER}
 
 
 def _effects(check: _Checker, raw: Any) -> list[dict[str, Any]]:
+    """The effects, resolved; an entry with a problem in its ``type`` is left out (its
+    problem is recorded)."""
     valid = ", ".join(EFFECTS)
     if not isinstance(raw, (list, tuple)):
-        raise check.fail(
-            "effects",
-            raw,
-            f"wrong type ({_type_name(raw)}), expected an array of tables ([[effects]])",
-            f"tables with type = one of {valid}",
+        check.report(
+            check.fail(
+                "effects",
+                raw,
+                f"wrong type ({_type_name(raw)}), expected an array of tables ([[effects]])",
+                f"tables with type = one of {valid}",
+            )
         )
+        return []
     out = []
     seen: dict[str, int] = {}
     for i, entry in enumerate(raw):
         path = f"effects.{i}"
         if not isinstance(entry, Mapping):
-            raise check.fail(
-                path,
-                entry,
-                f"wrong type ({_type_name(entry)}), expected a table",
-                f"a table with type = one of {valid}",
+            check.report(
+                check.fail(
+                    path,
+                    entry,
+                    f"wrong type ({_type_name(entry)}), expected a table",
+                    f"a table with type = one of {valid}",
+                )
             )
+            continue
         if "type" not in entry:
-            raise SceneError(
-                f"{check.prefix}missing required key {path}.type (the effect type); "
-                f"allowed: one of {valid}",
-                f"{path}.type",
-                None,
+            check.report(
+                SceneError(
+                    f"missing required key {path}.type (the effect type); allowed: one of {valid}",
+                    f"{path}.type",
+                    None,
+                )
             )
+            continue
         kind = entry["type"]
         if not isinstance(kind, str) or kind not in EFFECTS:
             problem = "unknown effect type" + (
                 suggest(kind, EFFECTS) if isinstance(kind, str) else ""
             )
-            raise check.fail(f"{path}.type", kind, problem, f"one of {valid}")
+            check.report(check.fail(f"{path}.type", kind, problem, f"one of {valid}"))
+            continue
         if kind in seen:
-            raise check.fail(
-                f"{path}.type",
-                kind,
-                f"duplicate effect (already given as effects.{seen[kind]})",
-                "each effect type at most once",
+            check.report(
+                check.fail(
+                    f"{path}.type",
+                    kind,
+                    f"duplicate effect (already given as effects.{seen[kind]})",
+                    "each effect type at most once",
+                )
             )
+            continue
         seen[kind] = i
-        out.append(
-            {"type": kind, **check.table(path, entry, EFFECTS[kind], skip=("type",), label=kind)}
-        )
+        resolved = check.table(path, entry, EFFECTS[kind], skip=("type",), label=kind)
+        out.append({"type": kind, "index": i, **resolved})
     return out
 
 
 def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
-    """Rules that involve more than one key: geometry, solver steps, snapshots, effects."""
+    """Rules that involve more than one key: geometry, solver steps, snapshots, effects.
+
+    Each rule is checked only if the keys it reads have no problem of their own.
+    """
     geo = out["geometry"]
     kind = geo["kind"]
     raw_geo = raw.get("geometry", {})
+    raw_geo = raw_geo if isinstance(raw_geo, Mapping) else {}
+    if check.ok("geometry"):
+        _fit_geometry(check, geo, raw_geo)
+
+    solver = out["solver"]
+    if check.ok("solver.dt_initial", "solver.dt_max") and solver["dt_initial"] > solver["dt_max"]:
+        check.report(
+            check.fail(
+                "solver.dt_initial",
+                solver["dt_initial"],
+                "larger than solver.dt_max",
+                f"<= solver.dt_max = {solver['dt_max']:g}",
+            )
+        )
+    if check.ok("solver.dt_min", "solver.dt_initial") and solver["dt_min"] > solver["dt_initial"]:
+        check.report(
+            check.fail(
+                "solver.dt_min",
+                solver["dt_min"],
+                "larger than solver.dt_initial",
+                f"<= solver.dt_initial = {solver['dt_initial']:g}",
+            )
+        )
+
+    run = out["run"]
+    if check.ok("run.snapshots", "run.tau_end"):
+        for i, tau in enumerate(run["snapshots"]):
+            if not 0.0 <= tau <= run["tau_end"]:
+                check.report(
+                    check.fail(
+                        f"run.snapshots.{i}",
+                        tau,
+                        "snapshot outside the run",
+                        f"τ in [0, run.tau_end = {run['tau_end']:g}]",
+                    )
+                )
+        run["snapshots"] = tuple(sorted(set(run["snapshots"])))
+
+    elastic = out["growth"]["core"] == "elastic"
+    for effect in out["effects"]:
+        i = effect.pop("index")
+        cls = EFFECTS[effect["type"]]
+        if elastic and cls.core_growth and check.ok("growth.core"):
+            check.report(
+                check.fail(
+                    f"effects.{i}.type",
+                    effect["type"],
+                    f"acts on the stress-dependent core growth ({cls.equation}), which does "
+                    'not apply with growth.core = "elastic"',
+                    'growth.core = "stress", or only cortex_growth_pattern or '
+                    "cortex_growth_noise with an elastic core",
+                )
+            )
+        if "half_width" in effect and check.ok("geometry", f"effects.{i}.half_width"):
+            hw = effect["half_width"]
+            if kind == "rectangle" and not hw < geo["length"] / 2:
+                check.report(
+                    check.fail(
+                        f"effects.{i}.half_width",
+                        hw,
+                        "band wider than the rectangle (|x| < half_width)",
+                        f"< geometry.length / 2 = {geo['length'] / 2:g}",
+                    )
+                )
+            if kind in CURVED_KINDS and not hw < math.pi:
+                check.report(
+                    check.fail(
+                        f"effects.{i}.half_width",
+                        hw,
+                        f"band wider than the {kind} (half_width is in radians)",
+                        "< π",
+                    )
+                )
+
+
+def _fit_geometry(check: _Checker, geo: dict[str, Any], raw_geo: Mapping) -> None:
+    kind = geo["kind"]
     for name, spec in key_specs(SECTIONS["geometry"]).items():
         if (
             spec.applies_to is not None
@@ -274,85 +427,35 @@ def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
             and name in raw_geo
             and geo[name] != spec.default
         ):
-            raise check.fail(
-                f"geometry.{name}",
-                geo[name],
-                f"applies only to kind {' or '.join(map(repr, spec.applies_to))}, "
-                f"but geometry.kind = {kind!r}",
-                "leave it out for this kind",
+            check.report(
+                check.fail(
+                    f"geometry.{name}",
+                    geo[name],
+                    f"applies only to kind {' or '.join(map(repr, spec.applies_to))}, "
+                    f"but geometry.kind = {kind!r}",
+                    "leave it out for this kind",
+                )
             )
     h = geo["cortex_thickness"]
     if kind == "rectangle":
         if not h < geo["core_depth"]:
-            raise check.fail(
-                "geometry.cortex_thickness",
-                h,
-                "cortex thicker than the domain",
-                f"< geometry.core_depth = {geo['core_depth']:g}",
+            check.report(
+                check.fail(
+                    "geometry.cortex_thickness",
+                    h,
+                    "cortex thicker than the domain",
+                    f"< geometry.core_depth = {geo['core_depth']:g}",
+                )
             )
     else:
         room = (1.0 - geo["inner_radius"]) * min(geo["a"], geo["b"])
         if not h < room:
-            raise check.fail(
-                "geometry.cortex_thickness",
-                h,
-                "cortex thicker than the domain",
-                f"< (1 - inner_radius)·min(a, b) = {room:g} (the shell between the inner "
-                "boundary and the surface)",
-            )
-
-    solver = out["solver"]
-    if solver["dt_initial"] > solver["dt_max"]:
-        raise check.fail(
-            "solver.dt_initial",
-            solver["dt_initial"],
-            "larger than solver.dt_max",
-            f"<= solver.dt_max = {solver['dt_max']:g}",
-        )
-    if solver["dt_min"] > solver["dt_initial"]:
-        raise check.fail(
-            "solver.dt_min",
-            solver["dt_min"],
-            "larger than solver.dt_initial",
-            f"<= solver.dt_initial = {solver['dt_initial']:g}",
-        )
-
-    run = out["run"]
-    for i, tau in enumerate(run["snapshots"]):
-        if not 0.0 <= tau <= run["tau_end"]:
-            raise check.fail(
-                f"run.snapshots.{i}",
-                tau,
-                "snapshot outside the run",
-                f"τ in [0, run.tau_end = {run['tau_end']:g}]",
-            )
-    run["snapshots"] = tuple(sorted(set(run["snapshots"])))
-
-    elastic = out["growth"]["core"] == "elastic"
-    for i, effect in enumerate(out["effects"]):
-        cls = EFFECTS[effect["type"]]
-        if elastic and cls.core_growth:
-            raise check.fail(
-                f"effects.{i}.type",
-                effect["type"],
-                f"acts on the stress-dependent core growth ({cls.equation}), which does not "
-                'apply with growth.core = "elastic"',
-                'growth.core = "stress", or only cortex_growth_pattern or cortex_growth_noise '
-                "with an elastic core",
-            )
-        if "half_width" in effect:
-            hw = effect["half_width"]
-            if kind == "rectangle" and not hw < geo["length"] / 2:
-                raise check.fail(
-                    f"effects.{i}.half_width",
-                    hw,
-                    "band wider than the rectangle (|x| < half_width)",
-                    f"< geometry.length / 2 = {geo['length'] / 2:g}",
+            check.report(
+                check.fail(
+                    "geometry.cortex_thickness",
+                    h,
+                    "cortex thicker than the domain",
+                    f"< (1 - inner_radius)·min(a, b) = {room:g} (the shell between the inner "
+                    "boundary and the surface)",
                 )
-            if kind in CURVED_KINDS and not hw < math.pi:
-                raise check.fail(
-                    f"effects.{i}.half_width",
-                    hw,
-                    f"band wider than the {kind} (half_width is in radians)",
-                    "< π",
-                )
+            )
