@@ -56,7 +56,7 @@ def test_absurd_grids_are_counted_at_once_and_refused(overrides):
     with pytest.raises(SceneError) as err:
         check_memory(size, available=64e9)  # more than this machine has
     assert err.value.path == "grid.cells_per_thickness"
-    assert "too large" in str(err.value) and "64 GB available" in str(err.value)
+    assert "too large for this machine" in str(err.value) and "64 GB available" in str(err.value)
 
 
 def test_memory_check_refuses_above_what_is_available_only():

@@ -8,9 +8,12 @@ import sys
 from pathlib import Path
 
 from .._version import __version__
+from ..io.writable import output_folder_problem
 from ..runs.api import run
+from ..runs.scene_run import stored_times
 from ..scene import SceneError, load_scene
 from ..scene.build import build_setup
+from ..scene.size import available_memory, check_memory, format_bytes, grid_size
 from .common import DEFAULT_SCENE, RUNS_FOLDER, fail, scene_name
 
 
@@ -29,24 +32,36 @@ def run_command(args: argparse.Namespace) -> int:
             name = scene_name(args.scene or DEFAULT_SCENE)
             scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
             out = Path(args.out) if args.out else Path(RUNS_FOLDER) / name
+        # before anything is built: a grid this machine cannot hold is refused in microseconds
+        size = grid_size(scene.geometry, scene.grid)
+        available = available_memory()
+        check_memory(size, available)
         build_setup(scene)  # a scene that cannot be built fails here, before any output
     except SceneError as err:
         return fail(str(err))
+    problem = output_folder_problem(out)
+    if problem is not None:
+        return fail(f"--out: {problem}" if not args.resume else f"--resume: {problem}")
 
     def announce(setup, settings):
         print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
-        print(
-            f"  {setup.grid.shape[0]} x {setup.grid.shape[1]} cells, tau_end = "
-            f"{settings.tau_end}, stepper {settings.stepper}; outputs in {out}/"
-        )
+        memory = "" if available is None else f" of {format_bytes(available)} available"
+        print(f"  {size.describe()}{memory}")
+        print(f"  tau_end = {settings.tau_end}, stepper {settings.stepper}; outputs in {out}/")
+        for note in scene.notes:
+            print(f"  note: {note}")
 
-    output = run(
-        scene,
-        out,
-        resume=args.resume is not None,
-        progress=not args.no_progress,
-        announce=announce,
-    )
+    try:
+        output = run(
+            scene,
+            out,
+            resume=args.resume is not None,
+            progress=not args.no_progress,
+            announce=announce,
+        )
+    except OSError as err:  # the disk filled up, the folder went away, ...
+        print(f"gridfold: error: writing the run in {out}/ failed: {err}", file=sys.stderr)
+        return 1
     summary, result, written = output.summary, output.result, output.written
     if result.interrupted:
         print(
@@ -54,12 +69,7 @@ def run_command(args: argparse.Namespace) -> int:
         )
         return 130
     if not result.converged:
-        print(
-            f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}\n"
-            f"the last good state is in {out / 'checkpoint.npz'} and ends fields.h5"
-            + "".join(f", {p.name}" for p in written),
-            file=sys.stderr,
-        )
+        print(_failure(result, out, written), file=sys.stderr)
         return 1
     lam = summary["wavelength_over_thickness"]
     print(
@@ -69,11 +79,28 @@ def run_command(args: argparse.Namespace) -> int:
         f"(closed form eq 11: {summary['predicted_wavelength_over_thickness']:.3g}); "
         f"{summary['n_newton_iterations']} Newton iterations, {result.wall_time_s:.1f} s"
     )
-    print(
-        f"outputs in {out}/: summary.json, fields.h5, history.json, checkpoint.npz, "
-        f"scene.toml" + "".join(f", {p.name}" for p in written)
-    )
+    files = ("summary.json", "fields.h5", "history.json", "checkpoint.npz", "scene.toml")
+    present = [name for name in files if (out / name).exists()] + [p.name for p in written]
+    print(f"outputs in {out}/: " + ", ".join(present))
+    if summary.get("snapshots_not_reached"):
+        taus = ", ".join(f"{t:g}" for t in summary["snapshots_not_reached"])
+        print(f"snapshots not reached (the run stopped at tau = {result.tau_final:.5g}): {taus}")
     return 0
+
+
+def _failure(result, out: Path, written: list[Path]) -> str:
+    """What a failed run says: the error, and what is left of it."""
+    head = f"run failed at tau = {result.tau_final:.5g}: {result.stop_reason}"
+    if not stored_times(out).size:
+        return (
+            f"{head}\nit failed on its first step: no state was stored (see "
+            f"{out / 'history.json'}); a smaller solver.dt_initial, or a scene closer to a "
+            "preset, may run"
+        )
+    kept = "fields.h5" + "".join(f", {p.name}" for p in written)
+    checkpoint = out / "checkpoint.npz"
+    where = f"{checkpoint} and ends " if checkpoint.exists() else ""
+    return f"{head}\nthe last good state is in {where}{kept}"
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

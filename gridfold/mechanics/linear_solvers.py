@@ -53,6 +53,12 @@ class LinearSolver:
     def registered(cls) -> list[str]:
         return sorted(cls._registry)
 
+    @classmethod
+    def installed(cls, name: str) -> bool:
+        """Whether the solver registered as ``name`` can be used here (its package is
+        installed); False for an unknown name."""
+        return name in cls._registry and cls._registry[name].available()
+
     def factorize(
         self, matrix: sp.csr_matrix, symmetric: bool = True, ordering: np.ndarray | None = None
     ) -> None:

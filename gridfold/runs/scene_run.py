@@ -63,9 +63,29 @@ def run_scene(
     summary = summarize(scene, setup, result)
     write_json_atomic(out / "summary.json", summary)
     written = []
-    if not result.interrupted:  # a failed run ends fields.h5 with its last converged state
+    # a failed run ends fields.h5 with its last converged state; one that failed on its
+    # first step has none, and no outputs
+    if not result.interrupted and stored_times(out).size:
         written = write_outputs(scene, setup, out)
     return summary, result, setup, written
+
+
+def stored_times(out_dir) -> np.ndarray:
+    """The tau of the states stored in ``fields.h5`` (empty if there is none)."""
+    path = Path(out_dir) / "fields.h5"
+    if not path.is_file():
+        return np.zeros(0)
+    return RunFields.read(path, allow_empty=True).times
+
+
+def _stored(tau: float, times: np.ndarray) -> bool:
+    return bool(times.size) and bool(np.min(np.abs(times - tau)) <= 1e-9 * max(1.0, abs(tau)))
+
+
+def unreached_snapshots(scene, out_dir) -> list[float]:
+    """The ``run.snapshots`` that ``fields.h5`` does not hold (the run stopped before)."""
+    times = stored_times(out_dir)
+    return [tau for tau in scene.run.snapshots if not _stored(tau, times)]
 
 
 def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
@@ -114,6 +134,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "contact_pairs": result.contact.get("contact_pairs") if scene.contact.enabled else None,
         "min_gap": result.contact.get("min_gap") if scene.contact.enabled else None,
         "n_snaps": len(result.history.get("snap_tau", ())),
+        "snapshots_not_reached": unreached_snapshots(scene, result.out_dir),
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
     }
@@ -135,7 +156,9 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
     if scene.output.paraview:
         written.append(write_paraview(out, setup.grid))
     if scene.output.figures:
-        for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
+        missing = unreached_snapshots(scene, out)
+        # the stored snapshots (a tau the run did not reach is not drawn) and the last state
+        for tau in (*(t for t in scene.run.snapshots if t not in missing), None):
             suffix = "" if tau is None else f"_tau{tau:g}"
             path = out / f"panels{suffix}.png"
             plot_panels(out, setup.grid, tau=tau, path=path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from .. import growth
 from ..grids import rectangle_grid
 from ..grids.curved import ellipse_grid, ellipsoid_grid
-from ..mechanics import Material, rectangle_conditions
+from ..mechanics import LinearSolver, Material, rectangle_conditions
 from ..mechanics.contact import ContactParameters
 from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
@@ -36,9 +36,16 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
     Raises
     ------
     SceneError
-        For a geometry kind that is not built.
+        For a geometry kind that is not built, or a linear solver that is not installed.
     """
     geo = scene.geometry
+    solver = scene.solver.linear_solver
+    if not LinearSolver.installed(solver):
+        msg = (
+            f"solver.linear_solver = {solver!r}: its package is not installed here (pip "
+            f"install 'gridfold[{solver}]'), or use 'superlu', which is always available"
+        )
+        raise SceneError(msg, "solver.linear_solver", solver)
     if geo.kind not in BUILT_KINDS:
         msg = f"geometry.kind = {geo.kind!r} is not built (built: {', '.join(BUILT_KINDS)})"
         raise SceneError(msg, "geometry.kind", geo.kind)

@@ -172,10 +172,33 @@ def load_scene(path_or_name: str | Path, overrides: Iterable[Any] = ()) -> Scene
     )
     if is_file:
         path = Path(path_or_name)
-        if not path.is_file():
-            raise SceneError(f"scene file {str(path)!r} not found", "", str(path))
-        return loads_scene(path.read_text(encoding="utf-8"), overrides, source=str(path))
+        return loads_scene(_read_scene_file(path), overrides, source=str(path))
     return loads_scene(preset_text(text_path), overrides, source=f"preset {text_path}")
+
+
+def _read_scene_file(path: Path) -> str:
+    """The text of a scene file; anything that is not a readable UTF-8 text file raises
+    :class:`SceneError` saying what it is instead."""
+    where = str(path)
+    if path.is_dir():
+        msg = (
+            f"scene file {where!r} is a directory; give a .toml file (gridfold show NAME > x.toml)"
+        )
+        raise SceneError(msg, "", where)
+    if not path.exists():
+        raise SceneError(f"scene file {where!r} not found", "", where)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise SceneError(f"scene file {where!r} cannot be read: {err.strerror}", "", where) from err
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        msg = (
+            f"scene file {where!r} is not UTF-8 text (byte {err.start}: "
+            f"{data[err.start : err.start + 1]!r}); a scene is a TOML text file, saved as UTF-8"
+        )
+        raise SceneError(msg, "", where) from None
 
 
 def _from_data(data: dict[str, Any], overrides: Iterable[Any], source: str) -> Scene:

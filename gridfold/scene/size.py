@@ -83,7 +83,7 @@ class GridSize:
     memory: float
 
     def describe(self) -> str:
-        """``'160 x 28 cells, 8 960 unknowns, about 0.29 GB'``."""
+        """``'160 x 28 cells, 8 960 unknowns, estimated peak memory 466 MB'``."""
         return (
             f"{_count(self.tangential_cells)} x {_count(self.radial_cells)} cells, "
             f"{_count(self.unknowns)} unknowns, estimated peak memory "
@@ -100,7 +100,7 @@ def format_bytes(n: float) -> str:
     if n >= 1e12:
         return f"{n / 1e12:.3g} TB"
     if n >= 1e9:
-        return f"{n / 1e9:.2g} GB"
+        return f"{n / 1e9:.3g} GB"
     return f"{n / 1e6:.0f} MB"
 
 
@@ -202,9 +202,9 @@ def check_memory(size: GridSize, available: float | None = None) -> None:
     if available is None or size.memory <= available:
         return
     msg = (
-        f"grid.cells_per_thickness = {size.cortex_cells}: the grid is too large for this "
-        f"machine ({size.describe()}, {format_bytes(available)} available); use fewer cells "
-        '(grid.cells_per_thickness, grid.preset = "quick"), a larger grid.aspect_ratio or '
-        "grid.grading, or a thicker cortex"
+        f"the grid is too large for this machine: {size.describe()}, "
+        f"{format_bytes(available)} available; use fewer cells (grid.cells_per_thickness = "
+        f'{size.cortex_cells}, or grid.preset = "quick"), a larger grid.aspect_ratio or '
+        "grid.grading, or a thicker geometry.cortex_thickness"
     )
     raise SceneError(msg, "grid.cells_per_thickness", size.cortex_cells)

@@ -299,6 +299,8 @@ def run_growth(
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
         )
 
+    if not resume and 0.0 in settings.snapshots:  # the initial state, stored at tau = 0
+        store(state, 0.0)
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
