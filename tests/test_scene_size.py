@@ -45,6 +45,8 @@ def test_counts_equal_the_built_grid(name, overrides):
         ["geometry.cortex_thickness=1e-9"],
         ["grid.aspect_ratio=1e-9"],
         ["grid.grading=1.0", "grid.cells_per_thickness=100000000"],
+        ["grid.aspect_ratio=5e-324"],  # the cell width underflows to 0 (found by hypothesis)
+        ["geometry.cortex_thickness=5e-324", "grid.cells_per_thickness=8"],
     ],
 )
 def test_absurd_grids_are_counted_at_once_and_refused(overrides):

@@ -110,7 +110,8 @@ def _band(check, warn, path: str, half_width: float, size: GridSize, kind: str, 
 
 
 def _mode(check, warn, path: str, mode: int, size: GridSize, finer: str) -> None:
-    nyquist = math.pi / size.angle_spacing  # k at which cos(k θ) alternates cell by cell
+    # the k at which cos(k θ) alternates cell by cell
+    nyquist = math.pi / size.angle_spacing if size.angle_spacing > 0 else math.inf
     if mode >= nyquist:
         check.report(
             check.fail(

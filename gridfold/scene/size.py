@@ -105,6 +105,8 @@ def format_bytes(n: float) -> str:
 
 
 def _core_rows(depth: float, first: float, grading: float, cap: float) -> float:
+    if not first > 0:  # a cell height that underflowed: no grid to speak of
+        return math.inf
     rows = graded_core_rows(depth, first, grading, cap)
     if rows <= _EXACT_ROWS:
         return float(len(graded_core_nodes(depth, first, grading, max_cell=cap)) - 1)
@@ -114,7 +116,7 @@ def _core_rows(depth: float, first: float, grading: float, cap: float) -> float:
 def _tangential(count, *args) -> float:
     try:
         return float(count(*args))
-    except OverflowError:  # round(inf)
+    except (OverflowError, ZeroDivisionError):  # round(inf), a size that underflowed to 0
         return math.inf
 
 
@@ -155,6 +157,8 @@ def grid_size(geometry: Any, grid: Any) -> GridSize:
             unknowns = 2 * nodes - 2 * (rows + 1) - 1  # rho = 0 on the axis, one z support
             angle = math.pi / along
         band = angle
+    if not math.isfinite(nodes):  # inf - inf above
+        unknowns = math.inf
     return GridSize(
         tangential_cells=along,
         radial_cells=rows,
