@@ -1,12 +1,14 @@
 """From scenes to simulations: every preset builds; absent effects are never constructed."""
 
+import time
+
 import numpy as np
 import pytest
 
 from gridfold import growth
 from gridfold.growth import ImplicitGrowthStep
 from gridfold.mechanics import HyperelasticOperator
-from gridfold.scene import Scene, list_presets, load_scene
+from gridfold.scene import Scene, SceneError, list_presets, load_scene
 from gridfold.scene.build import build_effects, build_setup
 
 
@@ -127,3 +129,12 @@ def test_grid_preset_sets_the_built_resolution():
     assert default.node_positions.shape[0] > quick.node_positions.shape[0]
     tol = build_setup(loads_scene(text, ["solver.preset='publication'"]))[1].tolerance
     assert tol == 3e-4
+
+
+def test_build_refuses_a_grid_larger_than_memory_at_once():
+    """Through the API too (build_setup): counted from the scene, nothing allocated."""
+    scene = load_scene("default", ["grid.aspect_ratio=1e-6"])  # 80 million cells along
+    start = time.perf_counter()
+    with pytest.raises(SceneError, match="too large for this machine"):
+        build_setup(scene)
+    assert time.perf_counter() - start < 1.0

@@ -11,6 +11,7 @@ from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
 from .resolved import Scene
 from .schema import SceneError
+from .size import check_memory, grid_size
 
 BUILT_KINDS = ("rectangle", "ellipse", "ellipsoid")
 _CURVED = {
@@ -36,9 +37,11 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
     Raises
     ------
     SceneError
-        For a geometry kind that is not built, or a linear solver that is not installed.
+        For a geometry kind that is not built, a linear solver that is not installed, or a
+        grid whose run needs more memory than is available (:mod:`gridfold.scene.size`).
     """
     geo = scene.geometry
+    check_memory(grid_size(geo, scene.grid))  # counted, not built: absurd sizes fail at once
     solver = scene.solver.linear_solver
     if not LinearSolver.installed(solver):
         msg = (

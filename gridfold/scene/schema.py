@@ -205,7 +205,13 @@ class Meta:
 
     section: ClassVar[str] = "meta"
     description: str = _key("one-line description of the case", "")
-    paper_tau: float | None = _key("scaled time τ at which the paper shows the case", None, ge=0)
+    paper_tau: float | None = _key(
+        "scaled time τ at which the paper shows the case (a record for comparisons, read by "
+        "scripts/reproduce_*.py; the run itself does not use it: see run.tau_end, "
+        "run.snapshots)",
+        None,
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)
