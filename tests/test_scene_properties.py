@@ -1,6 +1,11 @@
 """Property-based tests of scene loading (hypothesis): scenes and ``--set`` overrides that are
 valid, nearly valid and garbage either load or raise :class:`SceneError`, never anything
-else; a scene that loads writes a ``scene.toml`` that loads back to the same scene."""
+else; a scene that loads writes a ``scene.toml`` that loads back to the same scene.
+
+300 examples per test (about 5 s in all); ``GRIDFOLD_HYPOTHESIS_EXAMPLES=3000`` searches
+longer (3000 each passed, about 45 s: it found the grid counts' division by a cell width that
+underflowed to 0, ``grid.aspect_ratio = 5e-324``).
+"""
 
 import datetime
 import math

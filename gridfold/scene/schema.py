@@ -1,8 +1,8 @@
 """The scene structure: one frozen dataclass per TOML section, one per effect type.
 
-Every key is a dataclass field whose metadata (read into a :class:`KeySpec`) holds its
-one-line description, its allowed range and, for geometry keys, the kinds it applies to. The
-field's annotation gives its type and the field's default its default, so the dataclasses are
+Every key is a dataclass field (made by :func:`gridfold.scene.keys.key`) whose metadata (read
+into a :class:`~gridfold.scene.keys.KeySpec`) holds its one-line description, its allowed
+range and, for geometry keys, the kinds it applies to. The field's annotation gives its type and the field's default its default, so the dataclasses are
 the single source of truth for validation (:mod:`gridfold.scene.validate`), for the resolved
 scene written with each run (:mod:`gridfold.scene.resolved`), and for the key reference
 (:func:`key_table`). The effects' keys are the fields of :mod:`gridfold.growth.effects`; the
@@ -21,7 +21,6 @@ Equation numbers refer to the paper (docs: cortical-folding-stress-dependent-gro
 from __future__ import annotations
 
 import dataclasses
-import math
 import typing
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
@@ -29,6 +28,7 @@ from typing import Any, ClassVar, Literal
 from .. import growth
 from ..mechanics import LinearSolver
 from ..simulation import STEPPERS as SUPPORTED_STEPPERS
+from .keys import KeySpec, SceneError, format_value, key
 
 __all__ = [
     "CURVED_KINDS",
@@ -66,136 +66,6 @@ GEOMETRY_KINDS = ("rectangle", "ellipse", "ellipsoid")
 CURVED_KINDS = ("ellipse", "ellipsoid")
 
 
-class SceneError(ValueError):
-    """An invalid scene: the message names the key path, the offending value and what is allowed.
-
-    ``path`` is the dotted key path (``"growth.gamma_g"``, ``"effects.0.amplitude"``) or ``""``
-    when the problem is not tied to one key; ``value`` is the offending value (or None).
-    Validation reports every problem of a scene at once: ``problems`` holds one
-    ``(path, value, text)`` per problem (the message lists them one per line; ``path`` and
-    ``value`` are the first one's).
-    """
-
-    def __init__(
-        self,
-        message: str,
-        path: str = "",
-        value: Any = None,
-        problems: tuple[tuple[str, Any, str], ...] = (),
-    ):
-        super().__init__(message)
-        self.path = path
-        self.value = value
-        self.problems = tuple(problems) or ((path, value, message),)
-
-    @classmethod
-    def combine(cls, problems: list[tuple[str, Any, str]], prefix: str = "") -> SceneError:
-        """One error for ``problems`` (``(path, value, text)`` each): the text itself for
-        one, else a count and one problem per line; ``prefix`` (``"scene.toml: "``) first."""
-        if len(problems) == 1:
-            message = prefix + problems[0][2]
-        else:
-            message = f"{prefix}{len(problems)} problems:\n" + "\n".join(
-                f"  {text}" for _, _, text in problems
-            )
-        path, value, _ = problems[0]
-        return cls(message, path, value, tuple(problems))
-
-
-#: The escapes of a TOML basic string; other control characters are written as \\uXXXX.
-_TOML_ESCAPES = {
-    "\\": "\\\\",
-    '"': '\\"',
-    "\b": "\\b",
-    "\t": "\\t",
-    "\n": "\\n",
-    "\f": "\\f",
-    "\r": "\\r",
-}
-
-
-def _escape_control(c: str) -> str:
-    return f"\\u{ord(c):04X}" if ord(c) < 0x20 or ord(c) == 0x7F else c
-
-
-def format_value(value: Any) -> str:
-    """A value as it is written in TOML (``true``, ``"text"``, ``[0.1, 0.2]``, ``null``)."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + "".join(_TOML_ESCAPES.get(c) or _escape_control(c) for c in value) + '"'
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(format_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {format_value(v)}" for k, v in value.items()) + "}"
-    return repr(value)
-
-
-@dataclass(frozen=True)
-class KeySpec:
-    """What one scene key is and what it allows (filled in from the dataclass field)."""
-
-    description: str
-    gt: float | None = None
-    ge: float | None = None
-    lt: float | None = None
-    le: float | None = None
-    applies_to: tuple[str, ...] | None = None  # geometry kinds the key is used for (None: all)
-    # Filled in by key_specs():
-    name: str = ""
-    type: str = ""  # "float" | "int" | "str" | "bool" | "floats"
-    nullable: bool = False
-    choices: tuple[str, ...] | None = None
-    required: bool = False
-    default: Any = None
-
-    def allowed(self) -> str:
-        """The allowed values in words, e.g. ``'a number > 0'`` or ``'one of "a", "b"'``."""
-        if self.choices is not None:
-            text = "one of " + ", ".join(format_value(c) for c in self.choices)
-        else:
-            text = {
-                "float": "a number",
-                "int": "an integer",
-                "str": "a string",
-                "bool": "true or false",
-                "floats": "an array of numbers",
-            }[self.type]
-            bounds = []
-            if self.gt is not None:
-                bounds.append(f"> {self.gt:g}")
-            if self.ge is not None:
-                bounds.append(f">= {self.ge:g}")
-            if self.lt is not None:
-                bounds.append(f"< {self.lt:g}")
-            if self.le is not None:
-                bounds.append(f"<= {self.le:g}")
-            if bounds:
-                text += " " + " and ".join(bounds)
-        if self.nullable:
-            text += " (or omitted/null)"
-        return text
-
-
-def _key(description: str, default: Any = dataclasses.MISSING, **limits: Any) -> Any:
-    """A section key: the field's metadata holds what :class:`KeySpec` reads (the same
-    metadata as :func:`gridfold.growth.effects.parameter` gives an effect parameter)."""
-    metadata = {"description": description, **limits}
-    if default is dataclasses.MISSING:
-        return field(metadata=metadata)
-    if isinstance(default, (list, dict)):
-        raise TypeError("mutable default")
-    return field(default=default, metadata=metadata)
-
-
 _RECT = ("rectangle",)
 
 
@@ -204,8 +74,8 @@ class Meta:
     """[meta]: what the scene is."""
 
     section: ClassVar[str] = "meta"
-    description: str = _key("one-line description of the case", "")
-    paper_tau: float | None = _key(
+    description: str = key("one-line description of the case", "")
+    paper_tau: float | None = key(
         "scaled time τ at which the paper shows the case (a record for comparisons, read by "
         "scripts/reproduce_*.py; the run itself does not use it: see run.tau_end, "
         "run.snapshots)",
@@ -219,27 +89,27 @@ class Geometry:
     """[geometry]: the domain (paper: rectangle L=2, H=1; ellipse/ellipsoid A=1.2, B=1.0)."""
 
     section: ClassVar[str] = "geometry"
-    kind: Literal["rectangle", "ellipse", "ellipsoid"] = _key(
+    kind: Literal["rectangle", "ellipse", "ellipsoid"] = key(
         "domain: plane-strain rectangle, plane-strain ellipse, or axisymmetric ellipsoid"
     )
-    length: float = _key("rectangle length L", 2.0, gt=0, applies_to=_RECT)
-    core_depth: float = _key(
+    length: float = key("rectangle length L", 2.0, gt=0, applies_to=_RECT)
+    core_depth: float = key(
         "rectangle core (foundation) depth H below the cortex", 1.0, gt=0, applies_to=_RECT
     )
-    cortex_thickness: float = _key("cortex thickness h", 0.05, gt=0)
-    a: float = _key(
+    cortex_thickness: float = key("cortex thickness h", 0.05, gt=0)
+    a: float = key(
         "semi-axis A (x on the ellipse, z on the ellipsoid's axis)",
         1.2,
         gt=0,
         applies_to=CURVED_KINDS,
     )
-    b: float = _key(
+    b: float = key(
         "semi-axis B (y on the ellipse, radial on the ellipsoid)",
         1.0,
         gt=0,
         applies_to=CURVED_KINDS,
     )
-    inner_radius: float = _key(
+    inner_radius: float = key(
         "fraction of the semi-axes where the core ends (inner boundary)",
         0.2,
         gt=0,
@@ -274,18 +144,18 @@ class Grid:
     """[grid]: resolution of the structured grid."""
 
     section: ClassVar[str] = "grid"
-    preset: Literal["quick", "default", "publication"] = _key(
+    preset: Literal["quick", "default", "publication"] = key(
         "accuracy preset (GRID_PRESETS): supplies the keys of this section that the scene "
         "does not set (docs/accuracy-cost.md)",
         "default",
     )
-    cells_per_thickness: int | None = _key(
+    cells_per_thickness: int | None = key(
         "cells across the cortex; sets the resolution everywhere (null: from grid.preset)",
         None,
         ge=1,
     )
-    grading: float = _key("geometric growth factor of cell size with depth in the core", 1.1, ge=1)
-    aspect_ratio: float = _key("tangential/radial size of the cortex cells", 1.0, gt=0)
+    grading: float = key("geometric growth factor of cell size with depth in the core", 1.1, ge=1)
+    aspect_ratio: float = key("tangential/radial size of the cortex cells", 1.0, gt=0)
 
 
 @dataclass(frozen=True)
@@ -293,8 +163,8 @@ class Material:
     """[material]: neo-Hookean cortex and core (eq 3)."""
 
     section: ClassVar[str] = "material"
-    beta: float = _key("modulus ratio β = μ/μ_f of cortex to core", 1.0, gt=0)
-    bulk_ratio: float = _key("κ/μ, bulk to shear modulus (near incompressibility)", 100.0, ge=1)
+    beta: float = key("modulus ratio β = μ/μ_f of cortex to core", 1.0, gt=0)
+    bulk_ratio: float = key("κ/μ, bulk to shear modulus (near incompressibility)", 100.0, ge=1)
 
 
 @dataclass(frozen=True)
@@ -302,12 +172,12 @@ class Growth:
     """[growth]: cortex growth (eq 9) and stress-dependent core growth (eq 10)."""
 
     section: ClassVar[str] = "growth"
-    gamma_g: float = _key("Γ_G = G0/R_f, cortical growth rate over core growth rate constant", gt=0)
-    core: Literal["stress", "elastic"] = _key(
+    gamma_g: float = key("Γ_G = G0/R_f, cortical growth rate over core growth rate constant", gt=0)
+    core: Literal["stress", "elastic"] = key(
         "core grows in response to stress (eq 10) or stays elastic (no growth)", "stress"
     )
-    target_radial: float = _key("target radial stress σ̄_r0 of the core (eq 10)", 0.0)
-    target_tangential: float = _key("target tangential stress σ̄_t0 of the core (eq 10)", 0.0)
+    target_radial: float = key("target radial stress σ̄_r0 of the core (eq 10)", 0.0)
+    target_tangential: float = key("target tangential stress σ̄_t0 of the core (eq 10)", 0.0)
 
 
 @dataclass(frozen=True)
@@ -378,53 +248,53 @@ class Solver:
     """[solver]: time stepping of eq 10 and the equilibrium solves."""
 
     section: ClassVar[str] = "solver"
-    stepper: Literal[STEPPERS] = _key("time stepper for the growth ODEs", "implicit-growth")
-    preset: Literal["quick", "default", "publication"] = _key(
+    stepper: Literal[STEPPERS] = key("time stepper for the growth ODEs", "implicit-growth")
+    preset: Literal["quick", "default", "publication"] = key(
         "accuracy preset (SOLVER_PRESETS): supplies the keys of this section that the scene "
         "does not set (docs/accuracy-cost.md)",
         "default",
     )
-    tolerance: float | None = _key(
+    tolerance: float | None = key(
         "local error per step in log G (adaptive steps; null: from solver.preset)", None, gt=0
     )
-    dt_initial: float = _key("first step in τ", 1e-3, gt=0)
-    dt_max: float = _key("largest step in τ", 0.05, gt=0)
-    dt_min: float = _key(
+    dt_initial: float = key("first step in τ", 1e-3, gt=0)
+    dt_max: float = key("largest step in τ", 0.05, gt=0)
+    dt_min: float = key(
         "smallest step in τ: a step that would have to be cut below it ends the run, keeping "
         'the last converged state (with solver.snap = "off"; otherwise a snap step is '
         "taken below solver.snap_below)",
         1e-6,
         gt=0,
     )
-    newton_tol: float = _key("Newton tolerance of the equilibrium solve", 1e-9, gt=0)
-    reuse_factorization: bool = _key(
+    newton_tol: float = key("Newton tolerance of the equilibrium solve", 1e-9, gt=0)
+    reuse_factorization: bool = key(
         "modified Newton: keep the tangent's LU factorisation across iterations and steps "
         "while it contracts the residual 4-fold per iteration (false: factorise every "
         "iteration); the converged states are the same",
         True,
     )
-    viscosity: float = _key(
+    viscosity: float = key(
         "viscous regularisation of snaps (0: none): relaxation time in τ of displacements of "
         "the size of the cortex thickness",
         0.0,
         ge=0,
     )
-    snap: Literal["minimize", "viscous", "off"] = _key(
+    snap: Literal["minimize", "viscous", "off"] = key(
         "how a snap or crease is passed where the step would fall below solver.snap_below: "
         "minimize the energy at the growth of the step end, or a viscous drag switched on "
         "for the snap only; off: the run stops there (docs/snap-through.md)",
         "minimize",
     )
-    snap_below: float = _key(
+    snap_below: float = key(
         "step in τ below which a failed solve becomes a snap step (a step limited by the "
         "error estimate snaps only below solver.dt_min)",
         1e-4,
         gt=0,
     )
-    snap_viscosity: float = _key(
+    snap_viscosity: float = key(
         'drag of solver.snap = "viscous" (as solver.viscosity, for the snap only)', 1e-3, gt=0
     )
-    linear_solver: Literal[LINEAR_SOLVERS] = _key("sparse direct solver", "superlu")
+    linear_solver: Literal[LINEAR_SOLVERS] = key("sparse direct solver", "superlu")
 
 
 @dataclass(frozen=True)
@@ -435,17 +305,17 @@ class Contact:
     activation distance."""
 
     section: ClassVar[str] = "contact"
-    enabled: bool = _key(
+    enabled: bool = key(
         "barrier against self-contact of the free outer surface (and cavity, below)", True
     )
-    activation_distance: float = _key(
+    activation_distance: float = key(
         "barrier activation distance dhat over the shortest reference surface edge",
         0.25,
         gt=0,
         le=1,
     )
-    stiffness: float = _key("barrier stiffness kappa over the cortex shear modulus", 1.0, gt=0)
-    cavity: bool = _key(
+    stiffness: float = key("barrier stiffness kappa over the cortex shear modulus", 1.0, gt=0)
+    cavity: bool = key(
         "include the inner cavity boundary of the ellipse and the ellipsoid (no effect on "
         "the rectangle, whose bottom is fixed); its edges are shorter than the surface's, so "
         "this also shrinks dhat",
@@ -458,15 +328,15 @@ class Run:
     """[run]: how far to run and what to keep."""
 
     section: ClassVar[str] = "run"
-    tau_end: float = _key("final scaled time τ = G0·t", gt=0)
-    snapshots: tuple[float, ...] = _key(
+    tau_end: float = key("final scaled time τ = G0·t", gt=0)
+    snapshots: tuple[float, ...] = key(
         "τ values to store, each in [0, tau_end]; empty: only the final state", ()
     )
-    stop_fold_amplitude: float | None = _key(
+    stop_fold_amplitude: float | None = key(
         "stop early once the surface relief / h exceeds this", None, gt=0
     )
-    checkpoint_every: int = _key("write a restart checkpoint every this many steps", 10, ge=1)
-    stability_every: int = _key(
+    checkpoint_every: int = key("write a restart checkpoint every this many steps", 10, ge=1)
+    stability_every: int = key(
         "smallest stiffness eigenvalue at frozen growth every this many steps (0: never)", 0, ge=0
     )
 
@@ -477,9 +347,9 @@ class Output:
     τ is always written: the summary, the figures, ParaView and ``--resume`` read it)."""
 
     section: ClassVar[str] = "output"
-    paraview: bool = _key("ParaView VTU files and a .pvd collection", True)
-    figures: bool = _key("PNG panels like the paper's figures", True)
-    animation: bool = _key("an animation of the run", False)
+    paraview: bool = key("ParaView VTU files and a .pvd collection", True)
+    figures: bool = key("PNG panels like the paper's figures", True)
+    animation: bool = key("an animation of the run", False)
 
 
 SECTIONS: dict[str, type] = {
