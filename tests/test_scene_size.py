@@ -77,6 +77,9 @@ def _sections(scene):
 MEASURED = {
     "rectangle": [(8960, 292), (26880, 376), (53760, 514), (188160, 1237), (403200, 2549)],
     "ellipse": [(31405, 349), (91805, 550), (294261, 1284)],
+    # measured after the fit, to check it: beyond the calibration, and the ellipsoid
+    "rectangle, beyond": [(698880, 4301)],
+    "ellipsoid": [(15703, 302), (45903, 402), (147131, 775)],
 }
 
 
@@ -87,6 +90,7 @@ def test_memory_model_covers_its_calibration(kind):
     compiles the kernels (422 MB at 3 040 unknowns)."""
     for unknowns, megabytes in MEASURED[kind]:
         ratio = estimate_memory(unknowns) / (megabytes * 1e6)
-        assert 1.0 < ratio < (1.2 if unknowns > 150_000 and kind == "rectangle" else 1.7)
+        large_rectangle = unknowns > 150_000 and kind.startswith("rectangle")
+        assert 1.0 < ratio < (1.2 if large_rectangle else 1.7), (unknowns, ratio)
     assert estimate_memory(3040) > 422e6 and BASE_MEMORY > 422e6
     assert format_bytes(2.5e9) == "2.5 GB" and format_bytes(4.3e8) == "430 MB"

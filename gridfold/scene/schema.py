@@ -2,11 +2,12 @@
 
 Every key is a dataclass field (made by :func:`gridfold.scene.keys.key`) whose metadata (read
 into a :class:`~gridfold.scene.keys.KeySpec`) holds its one-line description, its allowed
-range and, for geometry keys, the kinds it applies to. The field's annotation gives its type and the field's default its default, so the dataclasses are
-the single source of truth for validation (:mod:`gridfold.scene.validate`), for the resolved
-scene written with each run (:mod:`gridfold.scene.resolved`), and for the key reference
-(:func:`key_table`). The effects' keys are the fields of :mod:`gridfold.growth.effects`; the
-choices of the stepper, the linear solver and the effect type come from their registries.
+range and, for geometry keys, the kinds it applies to. The field's annotation gives its type
+and the field's default its default, so the dataclasses are the single source of truth for
+validation (:mod:`gridfold.scene.validate`), for the resolved scene written with each run
+(:mod:`gridfold.scene.resolved`), and for the key reference (:func:`key_table`). The effects'
+keys are the fields of :mod:`gridfold.growth.effects`; the choices of the stepper, the linear
+solver and the effect type come from their registries.
 
 Adding a section: its dataclass here, its entry in :data:`SECTIONS` and :data:`SECTION_ORDER`,
 and its field on :class:`gridfold.scene.Scene`.

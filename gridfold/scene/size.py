@@ -16,7 +16,9 @@ sparse LU factor of a 2D grid grows as N log N (nested dissection), so the model
 ``BASE + PER_UNKNOWN_LOG2 · N log2 N``, its slope fitted to the rectangle's two largest runs
 and its base to the run that compiles the kernels (about 170 MB more than a run with a warm
 cache). It is above every measured peak, by 4 to 64 % (least for the large grids, where the
-check matters), so it errs on the side of refusing.
+check matters), so it errs on the side of refusing. Checked beyond the calibration: the
+rectangle at 698 880 unknowns (cells_per_thickness 48) peaked at 4 301 MB, estimated 4 570 MB
+(+6 %); the ellipsoid (fig9_row1) at 147 131 unknowns at 775 MB, estimated 1 200 MB (+55 %).
 """
 
 from __future__ import annotations
