@@ -12,7 +12,7 @@ import pytest
 
 from gridfold.cli import main
 from gridfold.mechanics import DofMap, LinearSolver
-from gridfold.scene import load_scene
+from gridfold.scene import load_scene, preset_text
 from gridfold.scene.build import build_setup
 from gridfold.scene.schema import STEPPERS
 
@@ -74,6 +74,12 @@ def test_scene_file_that_is_not_utf8_text(tmp_path, capsys, kind, cause):
     line = _one_error_line(capsys)
     assert cause in line and str(path) in line
     assert not (tmp_path / "out").exists()
+
+
+def test_scene_file_with_a_byte_order_mark_loads(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + preset_text("default").encode("utf-8"))
+    assert load_scene(path) == load_scene("default")
 
 
 def _bad_out(tmp_path, kind) -> tuple[Path, str]:
@@ -213,5 +219,6 @@ def test_multi_line_description_round_trips_through_scene_toml(tmp_path, capsys)
     text = 'first line\nsecond "quoted" line\twith a tab'
     argv = ["run", "--out", str(out), *TINY, "--set", f"meta.description={json.dumps(text)}"]
     assert main(argv) == 0
+    assert 'first line second "quoted" line with a tab' in capsys.readouterr().out  # header
     again = load_scene(out / "scene.toml")
     assert again.meta.description == text

@@ -44,7 +44,8 @@ def run_command(args: argparse.Namespace) -> int:
         return fail(f"--out: {problem}" if not args.resume else f"--resume: {problem}")
 
     def announce(setup, settings):
-        print(f"gridfold {__version__}: scene {name!r} — {scene.meta.description}")
+        description = " ".join(scene.meta.description.split())  # one line
+        print(f"gridfold {__version__}: scene {name!r} — {description}")
         memory = "" if available is None else f" of {format_bytes(available)} available"
         print(f"  {size.describe()}{memory}")
         print(f"  tau_end = {settings.tau_end}, stepper {settings.stepper}; outputs in {out}/")

@@ -192,7 +192,7 @@ def _read_scene_file(path: Path) -> str:
     except OSError as err:
         raise SceneError(f"scene file {where!r} cannot be read: {err.strerror}", "", where) from err
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # a byte-order mark (Windows editors) is dropped
     except UnicodeDecodeError as err:
         msg = (
             f"scene file {where!r} is not UTF-8 text (byte {err.start}: "
