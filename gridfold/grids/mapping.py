@@ -35,7 +35,8 @@ def graded_core_rows(
     if log_g == 0.0:
         covered = np.inf if cap > first_cell else 0.0
     else:
-        covered = first_cell * np.expm1(min(uncapped, 1e4) * log_g) / (grading - 1)
+        exponent = uncapped * log_g  # inf without a cap
+        covered = np.inf if exponent > 700 else first_cell * np.expm1(exponent) / (grading - 1)
     if covered >= depth:
         if log_g == 0.0:
             return float(np.ceil(depth / first_cell)) + 1.0
