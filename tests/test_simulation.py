@@ -15,7 +15,7 @@ import pytest
 from gridfold.grids import rectangle_grid
 from gridfold.growth import BandImperfection, GrowthLaw
 from gridfold.io.checkpoint import Checkpoint
-from gridfold.mechanics import Material, rectangle_conditions
+from gridfold.mechanics import HyperelasticOperator, Material, rectangle_conditions
 from gridfold.simulation import GrowthSetup, RunSettings, run_growth
 
 SCRIPT = """
@@ -162,3 +162,33 @@ def test_failed_run_is_reported_and_keeps_the_last_good_state(tmp_path):
     assert "dt_min" in result.stop_reason or "Newton" in result.stop_reason
     summary = json.loads((tmp_path / "fail" / "history.json").read_text())
     assert summary["converged"] is False
+
+
+@pytest.mark.parametrize("stepper", ["implicit-growth", "runge-kutta"])
+def test_every_stored_state_is_an_equilibrium_of_its_growth(tmp_path, stepper):
+    """The states in fields.h5 (snapshots, tau = 0 and the last) are equilibria of the growth
+    stored with them, for each stepper: py-pde's explicit steppers leave the mechanics at
+    their last stage, which the stored state must not take (it did: runge-kutta stored a
+    residual of 4.9e-3 against a tolerance of 6.6e-10 here, and a fold amplitude 10 % off
+    at solver.tolerance = 1e-7)."""
+    grid = rectangle_grid(length=0.8, core_depth=0.5, cortex_thickness=0.05, cells_per_thickness=2)
+    material = Material(1.0, 100.0)
+    setup = GrowthSetup(
+        grid, material, GrowthLaw(2.5e-3), [BandImperfection()], rectangle_conditions(), 0.05
+    )
+    settings = RunSettings(0.002, progress=False, stepper=stepper, snapshots=(0.0, 0.0005, 0.001))
+    result = run_growth(setup, settings, tmp_path)
+    assert result.converged
+    op = HyperelasticOperator(grid, material, rectangle_conditions())
+    with h5py.File(tmp_path / "fields.h5") as f:
+        times = f["times"][:]
+        assert times.tolist() == pytest.approx([0.0, 0.0005, 0.001, 0.002], abs=1e-12)
+        for k in range(len(times)):
+            data = np.asarray(f["data"][k]).reshape(5, grid.n_cells)
+            op.set_growth(data[0], data[1])
+            u = op.free_vector(grid.node_positions + f["displacement"][k])
+            norm = np.linalg.norm(op.residual(u))
+            assert norm <= settings.newton_tol * op.force_scale, (stepper, times[k])
+        # the summary's state (result.positions) is the stored last one
+        last = grid.node_positions + f["displacement"][-1]
+        assert np.allclose(last, result.positions, rtol=0, atol=1e-13)

@@ -292,8 +292,15 @@ def run_growth(
     else:
         writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
 
+    # py-pde's explicit steppers leave the mechanics at their last stage, not at the state
+    # they return: equilibrate the stored state's own growth (the implicit stepper's state is
+    # its step end already)
+    explicit = settings.stepper != "implicit-growth"
+
     def store(field_state, t):
         growth_r, growth_t = eq.growth_arrays(field_state, t)
+        if explicit:
+            eq.equilibrate(growth_r, growth_t)
         positions = eq.positions()
         writer.add(
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
