@@ -222,3 +222,19 @@ def test_multi_line_description_round_trips_through_scene_toml(tmp_path, capsys)
     assert 'first line second "quoted" line with a tab' in capsys.readouterr().out  # header
     again = load_scene(out / "scene.toml")
     assert again.meta.description == text
+
+
+@pytest.mark.parametrize(
+    ("overrides", "cause"),
+    [
+        (["grid.aspect_ratio=1e-6"], "too large for this machine"),
+        (["solver.linear_solver=pardiso"], "gridfold[pardiso]"),
+    ],
+)
+def test_stability_command_errors_are_one_line(tmp_path, capsys, overrides, cause):
+    if "pardiso" in cause and LinearSolver.installed("pardiso"):
+        pytest.skip("pypardiso is installed here")
+    argv = ["stability", "default", "--tau", "0.01", "--out", str(tmp_path / "s")]
+    argv += [item for o in overrides for item in ("--set", o)]
+    assert main(argv) == 2
+    assert cause in _one_error_line(capsys)

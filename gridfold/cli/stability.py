@@ -8,6 +8,7 @@ import argparse
 from pathlib import Path
 
 from ..io.atomic import write_json_atomic
+from ..io.writable import output_folder_problem
 from ..plots.stability import plot_spectrum_rows
 from ..runs.stability import spectrum_rows
 from ..scene import SceneError, load_scene
@@ -21,8 +22,14 @@ def stability_command(args: argparse.Namespace) -> int:
         return fail(str(err))
     if any(not t >= 0 for t in args.tau):
         return fail(f"--tau values must be >= 0, got {args.tau}")
-    rows = spectrum_rows(scene, args.tau, args.count)
     out = Path(args.out)
+    problem = output_folder_problem(out)
+    if problem is not None:
+        return fail(f"--out: {problem}")
+    try:
+        rows = spectrum_rows(scene, args.tau, args.count)
+    except SceneError as err:  # a grid too large, a linear solver not installed
+        return fail(str(err))
     write_json_atomic(out / "stability.json", {"scene": args.scene, "rows": rows})
     plot_spectrum_rows(rows, out / "stability.png")
     for r in rows:
