@@ -263,9 +263,10 @@ def resolve(data: Any, source: str = "", notes: list[str] | None = None) -> dict
                 elif notes is not None and isinstance(raw, Mapping) and "preset" in raw:
                     if out[name][key] != value:
                         notes.append(
-                            f"{name}.{key} = {format_value(out[name][key])} (set by the "
-                            f"scene) wins over {name}.preset = {format_value(raw['preset'])}, "
-                            f"which gives {format_value(value)}"
+                            f"{name}.{key} = {format_value(out[name][key])} is set by the "
+                            "scene, and an explicit key wins over its section's preset: "
+                            f"{name}.preset = {format_value(raw['preset'])} would give "
+                            f"{format_value(value)} ({name}.{key} = null uses the preset)"
                         )
     out["effects"] = _effects(check, data.get("effects", []))
     _fit(check, data, out)
