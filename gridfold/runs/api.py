@@ -53,7 +53,7 @@ def load_scene(
     Raises
     ------
     gridfold.scene.SceneError
-        Naming the first key that is not valid, and what is allowed.
+        Naming every key that is not valid (one per line), and what is allowed.
     """
     if isinstance(overrides, Mapping):
         pairs = []
