@@ -119,7 +119,7 @@ class BudgetedGrowth(StressDrivenGrowth):
         more from the equilibrium of the last accepted state (a failed solve is counted)."""
         for attempt in range(2):
             try:
-                return super().evolution_rate(state, t)
+                return self.equilibrium_rate(state, t)
             except ConvergenceError as err:
                 self.counters["equilibrium_solves"] += 1
                 self.counters["newton_iterations"] += err.report.iterations

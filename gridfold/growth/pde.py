@@ -77,24 +77,33 @@ class StressDrivenGrowth(PDEBase):
         return self.op.stress(self.op.positions(self.u))
 
     def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
-        """dG/dtau at the equilibrium of ``state``'s growth; NaN where equilibrium has no
-        solution (a stage of an explicit step too large, or a growth no body can take), so
-        that py-pde's adaptive steppers reject the step and retry a smaller one (they cut a
-        step whose error estimate is NaN) instead of ending the run."""
+        """:meth:`equilibrium_rate`, or NaN where equilibrium has no solution (a stage of an
+        explicit step too large, a growth that is not positive), so that py-pde's adaptive
+        steppers reject the step and retry a smaller one (they cut a step whose error
+        estimate is NaN) instead of ending the run."""
+        growth = state.data
+        if np.all(growth > 0):  # NaN fails too
+            try:
+                return self.equilibrium_rate(state, t)
+            except ConvergenceError:
+                pass
+        self.counters["failed_solves"] = self.counters.get("failed_solves", 0) + 1
+        rate = state.copy()
+        rate.data[...] = np.nan
+        return rate
+
+    def equilibrium_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """dG/dtau at the equilibrium of ``state``'s growth.
+
+        Raises
+        ------
+        ConvergenceError
+            If Newton finds no equilibrium.
+        """
         growth_r, growth_t = self.growth_arrays(state, t)
-        shape = self.grid.shape
-        positive = np.all(growth_r > 0) and np.all(growth_t > 0)  # NaN fails too
-        try:
-            stress = self.equilibrate(growth_r, growth_t) if positive else None
-        except ConvergenceError:
-            stress = None
-        if stress is None:
-            self.counters["failed_solves"] = self.counters.get("failed_solves", 0) + 1
-            nan = np.full(shape, np.nan)
-            return FieldCollection(
-                [pde.ScalarField(self.grid.logical, nan), pde.ScalarField(self.grid.logical, nan)]
-            )
+        stress = self.equilibrate(growth_r, growth_t)
         rate_r, rate_t = self.model.growth_rate(t, stress["rr"], stress["tt"], growth_r, growth_t)
+        shape = self.grid.shape
         return FieldCollection(
             [
                 pde.ScalarField(self.grid.logical, rate_r.reshape(shape)),
