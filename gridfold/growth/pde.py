@@ -6,7 +6,7 @@ import numpy as np
 import pde
 from pde import FieldCollection, PDEBase
 
-from ..mechanics import Dirichlet, HyperelasticOperator, NewtonSolver
+from ..mechanics import ConvergenceError, Dirichlet, HyperelasticOperator, NewtonSolver
 from .model import GrowthModel
 
 
@@ -77,6 +77,29 @@ class StressDrivenGrowth(PDEBase):
         return self.op.stress(self.op.positions(self.u))
 
     def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """:meth:`equilibrium_rate`, or NaN where equilibrium has no solution (a stage of an
+        explicit step too large, a growth that is not positive), so that py-pde's adaptive
+        steppers reject the step and retry a smaller one (they cut a step whose error
+        estimate is NaN) instead of ending the run."""
+        growth = state.data
+        if np.all(growth > 0):  # NaN fails too
+            try:
+                return self.equilibrium_rate(state, t)
+            except ConvergenceError:
+                pass
+        self.counters["failed_solves"] = self.counters.get("failed_solves", 0) + 1
+        rate = state.copy()
+        rate.data[...] = np.nan
+        return rate
+
+    def equilibrium_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """dG/dtau at the equilibrium of ``state``'s growth.
+
+        Raises
+        ------
+        ConvergenceError
+            If Newton finds no equilibrium.
+        """
         growth_r, growth_t = self.growth_arrays(state, t)
         stress = self.equilibrate(growth_r, growth_t)
         rate_r, rate_t = self.model.growth_rate(t, stress["rr"], stress["tt"], growth_r, growth_t)

@@ -148,7 +148,7 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
     if result.interrupted:
         summary["outputs_complete"] = False
         write_json_atomic(out / SUMMARY_FILE, summary)
-    else:  # a failed run ends fields.h5 with its last converged state
+    else:  # a failed run ends fields.h5 with its last converged state (none on its first step)
         written = _outputs_and_summary(scene, setup, out, summary)
     return summary, result, setup, written
 
@@ -177,6 +177,7 @@ def _outputs_and_summary(scene, setup: GrowthSetup, out: Path, summary: dict) ->
     """``summary.json`` saying the outputs are pending, the outputs, then ``summary.json``
     saying they are complete (a kill in between leaves a run whose resume writes them)."""
     pending = scene.output.paraview or scene.output.figures or scene.output.animation
+    pending = pending and stored_times(out).size > 0  # a run failed on its first step: none
     summary["outputs_complete"] = not pending
     write_json_atomic(out / SUMMARY_FILE, summary)
     if not pending:
@@ -206,6 +207,24 @@ def interrupted_summary(scene, out, err: BaseException) -> dict:
         "stop_reason": f"interrupted by {name} outside the stepping",
         "outputs_complete": False,
     }
+
+
+def stored_times(out_dir) -> np.ndarray:
+    """The tau of the states stored in ``fields.h5`` (empty if there is none)."""
+    path = Path(out_dir) / "fields.h5"
+    if not path.is_file():
+        return np.zeros(0)
+    return RunFields.read(path, allow_empty=True).times
+
+
+def _stored(tau: float, times: np.ndarray) -> bool:
+    return bool(times.size) and bool(np.min(np.abs(times - tau)) <= 1e-9 * max(1.0, abs(tau)))
+
+
+def unreached_snapshots(scene, out_dir) -> list[float]:
+    """The ``run.snapshots`` that ``fields.h5`` does not hold (the run stopped before)."""
+    times = stored_times(out_dir)
+    return [tau for tau in scene.run.snapshots if not _stored(tau, times)]
 
 
 def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
@@ -255,6 +274,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "contact_pairs": result.contact.get("contact_pairs") if scene.contact.enabled else None,
         "min_gap": result.contact.get("min_gap") if scene.contact.enabled else None,
         "n_snaps": len(result.history.get("snap_tau", ())),
+        "snapshots_not_reached": unreached_snapshots(scene, result.out_dir),
         "dofs": result.dofs,
         "wall_time_s": result.wall_time_s,
         "cpu_time_s": result.cpu_time_s,
@@ -278,7 +298,9 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
     if scene.output.paraview:
         written.append(write_paraview(out, setup.grid))
     if scene.output.figures:
-        for tau in (*scene.run.snapshots, None):  # the paper's tau (if stored) and the last
+        missing = unreached_snapshots(scene, out)
+        # the stored snapshots (a tau the run did not reach is not drawn) and the last state
+        for tau in (*(t for t in scene.run.snapshots if t not in missing), None):
             suffix = "" if tau is None else f"_tau{tau:g}"
             path = out / f"panels{suffix}.png"
             plot_panels(out, setup.grid, tau=tau, path=path)

@@ -5,12 +5,13 @@ from __future__ import annotations
 from .. import growth
 from ..grids import rectangle_grid
 from ..grids.curved import ellipse_grid, ellipsoid_grid
-from ..mechanics import Material, rectangle_conditions
+from ..mechanics import LinearSolver, Material, rectangle_conditions
 from ..mechanics.contact import ContactParameters
 from ..mechanics.supports import ellipse_conditions, ellipsoid_conditions
 from ..simulation import GrowthSetup, RunSettings
 from .resolved import Scene
 from .schema import SceneError
+from .size import check_memory, grid_size
 
 BUILT_KINDS = ("rectangle", "ellipse", "ellipsoid")
 _CURVED = {
@@ -36,9 +37,18 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
     Raises
     ------
     SceneError
-        For a geometry kind that is not built.
+        For a geometry kind that is not built, a linear solver that is not installed, or a
+        grid whose run needs more memory than is available (:mod:`gridfold.scene.size`).
     """
     geo = scene.geometry
+    check_memory(grid_size(geo, scene.grid))  # counted, not built: absurd sizes fail at once
+    solver = scene.solver.linear_solver
+    if not LinearSolver.installed(solver):
+        msg = (
+            f"solver.linear_solver = {solver!r}: its package is not installed here (pip "
+            f"install 'gridfold[{solver}]'), or use 'superlu', which is always available"
+        )
+        raise SceneError(msg, "solver.linear_solver", solver)
     if geo.kind not in BUILT_KINDS:
         msg = f"geometry.kind = {geo.kind!r} is not built (built: {', '.join(BUILT_KINDS)})"
         raise SceneError(msg, "geometry.kind", geo.kind)

@@ -172,10 +172,33 @@ def load_scene(path_or_name: str | Path, overrides: Iterable[Any] = ()) -> Scene
     )
     if is_file:
         path = Path(path_or_name)
-        if not path.is_file():
-            raise SceneError(f"scene file {str(path)!r} not found", "", str(path))
-        return loads_scene(path.read_text(encoding="utf-8"), overrides, source=str(path))
+        return loads_scene(_read_scene_file(path), overrides, source=str(path))
     return loads_scene(preset_text(text_path), overrides, source=f"preset {text_path}")
+
+
+def _read_scene_file(path: Path) -> str:
+    """The text of a scene file; anything that is not a readable UTF-8 text file raises
+    :class:`SceneError` saying what it is instead."""
+    where = str(path)
+    if path.is_dir():
+        msg = (
+            f"scene file {where!r} is a directory; give a .toml file (gridfold show NAME > x.toml)"
+        )
+        raise SceneError(msg, "", where)
+    if not path.exists():
+        raise SceneError(f"scene file {where!r} not found", "", where)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise SceneError(f"scene file {where!r} cannot be read: {err.strerror}", "", where) from err
+    try:
+        return data.decode("utf-8-sig")  # a byte-order mark (Windows editors) is dropped
+    except UnicodeDecodeError as err:
+        msg = (
+            f"scene file {where!r} is not UTF-8 text (byte {err.start}: "
+            f"{data[err.start : err.start + 1]!r}); a scene is a TOML text file, saved as UTF-8"
+        )
+        raise SceneError(msg, "", where) from None
 
 
 def _from_data(data: dict[str, Any], overrides: Iterable[Any], source: str) -> Scene:
@@ -185,9 +208,24 @@ def _from_data(data: dict[str, Any], overrides: Iterable[Any], source: str) -> S
     try:
         return Scene.from_dict(data, source=source)
     except SceneError as err:
-        for text, (path, value) in zip(overrides, parsed, strict=True):
-            dotted = ".".join(map(str, path))
-            if err.path == dotted or err.path.startswith(dotted + "."):
-                shown = text if isinstance(text, str) else f"{dotted}={format_value(value)}"
-                raise SceneError(f"{err} (from override {shown!r})", err.path, err.value) from None
-        raise
+        shown = [
+            text if isinstance(text, str) else f"{'.'.join(map(str, path))}={format_value(value)}"
+            for text, (path, value) in zip(overrides, parsed, strict=True)
+        ]
+        dotted = [".".join(map(str, path)) for path, _ in parsed]
+        problems = []
+        for path, value, text in err.problems:
+            origin = next(
+                (
+                    s
+                    for s, d in zip(shown, dotted, strict=True)
+                    if path == d or path.startswith(d + ".")
+                ),
+                None,
+            )
+            problems.append(
+                (path, value, text if origin is None else f"{text} (from override {origin!r})")
+            )
+        if problems == list(err.problems):
+            raise
+        raise SceneError.combine(problems, f"{source}: " if source else "") from None

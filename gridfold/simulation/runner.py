@@ -332,8 +332,15 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             initial = initial_checkpoint(eq, state, dt, settings_record, identity)
             initial.save(out_dir)
 
+    # py-pde's explicit steppers leave the mechanics at their last stage, not at the state
+    # they return: equilibrate the stored state's own growth (the implicit stepper's state is
+    # its step end already)
+    explicit = settings.stepper != "implicit-growth"
+
     def store(field_state, t):
         growth_r, growth_t = eq.growth_arrays(field_state, t)
+        if explicit:
+            eq.equilibrate(growth_r, growth_t)
         positions = eq.positions()
         writer.add(
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
@@ -341,6 +348,8 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
 
     if checkpoint is not None and snapshot_due(settings.snapshots, writer.times, tau_start):
         store(state, tau_start)
+    elif not resume and 0.0 in settings.snapshots:  # the initial state, stored at tau = 0
+        store(state, 0.0)
     snapshot_times = [t for t in settings.snapshots if tau_start < t < settings.tau_end]
     trackers = [pde.CallbackTracker(store, interrupts=snapshot_times)] if snapshot_times else []
     progress = Progress(tau_start, settings.tau_end, history, settings.progress)
