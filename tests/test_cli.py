@@ -200,6 +200,26 @@ def test_resume_of_a_finished_run_takes_no_step(tmp_path, capsys, settings, stop
     assert _stamp(out) == before  # no step, no snapshot, summary.json not rewritten
 
 
+@pytest.mark.parametrize("flag", ["--max-wall-time", "--max-cpu-time"])
+def test_a_run_its_time_budget_stopped_resumes_to_its_end(tmp_path, capsys, flag):
+    out, whole = tmp_path / "run", tmp_path / "whole"
+    assert main(["run", "--out", str(whole), *TINY]) == 0
+    assert main(["run", "--out", str(out), *TINY, flag, "1e-9"]) == 0  # the first step ends it
+    stopped = json.loads((out / "summary.json").read_text())
+    assert stopped["stopped_by_budget"] and "time limit" in stopped["stop_reason"]
+    reference = json.loads((whole / "summary.json").read_text())
+    assert stopped["tau_final"] < reference["tau_final"]
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 0
+    resumed = json.loads((out / "summary.json").read_text())
+    assert not resumed["stopped_by_budget"]
+    assert resumed["stop_reason"] == reference["stop_reason"]
+    assert resumed["tau_final"] == pytest.approx(reference["tau_final"], rel=1e-9)
+    with pytest.raises(SystemExit) as refused:  # argparse: usage error
+        main(["run", "--out", str(tmp_path / "bad"), *TINY, flag, "-1"])
+    assert refused.value.code == 2
+    assert "expected a positive number of seconds" in capsys.readouterr().err
+
+
 def test_resume_of_a_failed_run_says_so_and_takes_no_step(tmp_path, capsys):
     out = tmp_path / "run"
     failing = ["--set", "solver.newton_tol=1e-30", "--set", "solver.snap=off"]
