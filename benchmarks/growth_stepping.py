@@ -340,8 +340,9 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--viscosity",
         type=float,
-        default=1e-5,
-        help="viscous regularisation of the implicit route (the presets' 1e-5; 0: plain)",
+        default=0.0,
+        help="viscous regularisation of the implicit route (default 0, as the presets: the "
+        "snap step passes limit points)",
     )
     parser.add_argument("--json", type=Path, help="write every number to this file")
     parser.add_argument("--out-dir", type=Path, help="keep the runs' outputs here")

@@ -38,7 +38,8 @@ runs, docs = Path(args.runs), Path(args.docs)
 
 TAU_END = 0.56
 SAMPLES = (0.3, 0.45, 0.5, 0.52, 0.53, 0.56)  # before, at and after the snap near 0.52
-TAU_COMPARE = 0.53
+SNAPSHOTS = (0.06, 0.53)
+TAU_COMPARE = TAU_END  # past the snap (near 0.531): the final states
 CASES = {
     "snap off": ["solver.snap=off"],
     "minimize": [],
@@ -53,7 +54,7 @@ common = [
     f"grid.cells_per_thickness={args.cells}",
     "run.stop_fold_amplitude=null",
     f"run.tau_end={TAU_END}",
-    f"run.snapshots=[0.06, {TAU_COMPARE}]",
+    f"run.snapshots=[{', '.join(map(str, SNAPSHOTS))}]",
 ]
 
 
@@ -81,7 +82,7 @@ rows = [
     + f"| RMS surface distance from minimize at τ = {TAU_COMPARE:g} / max deflection |",
     "| --- | "
     + " | ".join("---:" for _ in SAMPLES)
-    + " | ---: | --- | ---: | ---: | ---: | ---: |",
+    + " | ---: | --- | ---: | ---: | ---: | ---: | ---: |",
 ]
 for label, summary in summaries.items():
     history = json.loads((runs / label.replace(" ", "_") / "history.json").read_text())
@@ -95,7 +96,11 @@ for label, summary in summaries.items():
         k_ref = reference.snapshots.index(TAU_COMPARE)
         ref = surface_deflection(reference.grid, reference.snapshots.positions(k_ref))
         distance = np.sqrt(np.mean((profile - ref) ** 2)) / np.abs(ref).max()
-    stop = "τ_end" if summary["stop_reason"] == "tau_end" else summary["stop_reason"][:70]
+    stop = summary["stop_reason"]
+    if stop == "tau_end":
+        stop = "τ_end"
+    elif "dt_min" in stop:  # GrowthStepError at the limit point
+        stop = f"no converged step ≥ dt_min at τ = {summary['tau_final']:.5g} (limit point)"
     rows.append(
         f"| {label} | "
         + " | ".join(fmt(a, ".4f") for a in amplitudes)
