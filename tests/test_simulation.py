@@ -288,6 +288,28 @@ def test_resuming_a_run_killed_after_its_last_checkpoint_takes_no_step(tmp_path,
     assert (tmp_path / "run" / "history.json").exists()
 
 
+def test_a_final_state_without_equilibrium_is_a_failed_run_not_a_traceback(tmp_path, monkeypatch):
+    """runge-kutta's final state is equilibrated when stored; where that has no solution the
+    run is reported failed, with the reason (it raised out of run_growth before)."""
+    from gridfold.growth import StressDrivenGrowth
+    from gridfold.mechanics.newton import ConvergenceError, NewtonReport
+
+    equilibrate = StressDrivenGrowth.equilibrate
+
+    def no_equilibrium(self, growth_r, growth_t):  # only for the state being stored
+        if sys._getframe(1).f_code.co_name == "store":
+            raise ConvergenceError("line search failed (test)", NewtonReport())
+        return equilibrate(self, growth_r, growth_t)
+
+    _, ns = _load_script(tmp_path)
+    monkeypatch.setattr(StressDrivenGrowth, "equilibrate", no_equilibrium)
+    settings = RunSettings(0.0005, progress=False, stepper="runge-kutta")
+    result = run_growth(ns["setup"](), settings, tmp_path / "rk")
+    assert not result.converged
+    assert result.stop_reason.startswith("the final state has no equilibrium")
+    assert "line search failed (test)" in result.stop_reason
+
+
 @pytest.mark.parametrize("stepper", ["implicit-growth", "runge-kutta"])
 def test_every_stored_state_is_an_equilibrium_of_its_growth(tmp_path, stepper):
     """The states in fields.h5 (snapshots, tau = 0 and the last) are equilibria of the growth

@@ -29,6 +29,7 @@ from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
+from ..mechanics.newton import ConvergenceError
 from ..mechanics.contact import ContactParameters, SurfaceContact
 from .interrupts import sigterm_as_interrupt
 from .monitors import Budget, Checkpointer, ContactStatistics, History, Progress, Stability
@@ -410,15 +411,18 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             name = signals.received or "SIGINT"
             stop_reason = f"interrupted by {name}" + (" (Ctrl-C)" if name == "SIGINT" else "")
             tau_final = last_step
-        elif (history.stop_message or budget.stop_message) is not None:
-            # stopped by a monitor right after an accepted step
-            stop_reason, tau_final = history.stop_message or budget.stop_message, last_step
-            if writer.times[-1:] != [tau_final]:
-                store(final, tau_final)
         else:
-            stop_reason, tau_final = "tau_end", settings.tau_end
-            if writer.times[-1:] != [tau_final]:
-                store(final, tau_final)
+            if (history.stop_message or budget.stop_message) is not None:
+                # stopped by a monitor right after an accepted step
+                stop_reason, tau_final = history.stop_message or budget.stop_message, last_step
+            else:
+                stop_reason, tau_final = "tau_end", settings.tau_end
+            try:
+                if writer.times[-1:] != [tau_final]:
+                    store(final, tau_final)
+            except ConvergenceError as err:  # an explicit stepper's state without equilibrium
+                converged = False
+                stop_reason = f"the final state has no equilibrium: {type(err).__name__}: {err}"
     else:
         tau_final = history.rows["tau"][-1] if history.rows["tau"] else tau_start
         stop_reason = error
