@@ -29,8 +29,8 @@ from ..io import write_json_atomic
 from ..io.checkpoint import Checkpoint
 from ..io.fields import SnapshotWriter
 from ..mechanics import Dirichlet, Material, NewtonSolver
-from ..mechanics.newton import ConvergenceError
 from ..mechanics.contact import ContactParameters, SurfaceContact
+from ..mechanics.newton import ConvergenceError
 from .interrupts import sigterm_as_interrupt
 from .monitors import Budget, Checkpointer, ContactStatistics, History, Progress, Stability
 from .resume import finished_at_start, initial_checkpoint, restore, snapshot_due
