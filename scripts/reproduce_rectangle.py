@@ -62,7 +62,7 @@ def cost(summary, folder):
     return (
         f"{summary['n_newton_iterations']} | {summary['n_snaps']} | "
         f"{len(stored.self_crossing_times())} of {len(stored.times)} | "
-        f"{summary.get('cpu_time_s', 0):.0f} | {summary['wall_time_s']:.0f}"
+        f"{fmt(summary.get('cpu_time_s'), '.0f')} | {summary['wall_time_s']:.0f}"
     )
 
 
