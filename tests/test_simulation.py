@@ -13,9 +13,10 @@ import pde
 import pytest
 
 from gridfold.grids import rectangle_grid
-from gridfold.growth import BandImperfection, GrowthLaw
+from gridfold.growth import BandImperfection, GrowthLaw, StressDrivenGrowth
 from gridfold.io.checkpoint import Checkpoint
 from gridfold.mechanics import HyperelasticOperator, Material, rectangle_conditions
+from gridfold.mechanics.newton import ConvergenceError, NewtonReport
 from gridfold.simulation import GrowthSetup, RunSettings, run_growth
 
 SCRIPT = """
@@ -291,9 +292,6 @@ def test_resuming_a_run_killed_after_its_last_checkpoint_takes_no_step(tmp_path,
 def test_a_final_state_without_equilibrium_is_a_failed_run_not_a_traceback(tmp_path, monkeypatch):
     """runge-kutta's final state is equilibrated when stored; where that has no solution the
     run is reported failed, with the reason (it raised out of run_growth before)."""
-    from gridfold.growth import StressDrivenGrowth
-    from gridfold.mechanics.newton import ConvergenceError, NewtonReport
-
     equilibrate = StressDrivenGrowth.equilibrate
 
     def no_equilibrium(self, growth_r, growth_t):  # only for the state being stored
