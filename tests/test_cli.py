@@ -127,6 +127,13 @@ def _wait_for_step(out, deadline_s=120):
     raise AssertionError(f"no checkpoint after tau = 0 in {out}")
 
 
+def _default_sigint():
+    """In the child: SIGINT as at a terminal. A shell without job control starts background
+    jobs with SIGINT ignored, and Python then installs no KeyboardInterrupt handler (seen
+    when CI ran in the background: the run did not stop)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize(
     ("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"]
 )
@@ -134,7 +141,14 @@ def test_ctrl_c_and_sigterm_leave_a_resumable_run(tmp_path, signum, code):
     out = tmp_path / "run"
     steps = ["--set", "run.checkpoint_every=1", "--set", "solver.tolerance=1e-4"]  # many steps
     cmd = _gridfold("run", "--out", str(out), *TINY, *steps)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+        preexec_fn=_default_sigint,
+    )
     _wait_for_step(out)
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=120)
