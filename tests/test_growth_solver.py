@@ -1,9 +1,14 @@
-"""The step-size law of the implicit growth stepper (gridfold.growth.solver.StepSizeLaw)."""
+"""The implicit growth stepper: its step-size law (gridfold.growth.solver.StepSizeLaw) and
+how it closes in on a limit point."""
 
 import numpy as np
 import pytest
 
-from gridfold.growth.solver import StepSizeLaw
+from gridfold.grids import rectangle_grid
+from gridfold.growth import BandImperfection, GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.growth.snap import SnapStep
+from gridfold.growth.solver import ImplicitGrowthSolver, StepSizeLaw
+from gridfold.mechanics import ConvergenceError, Material, NewtonReport, rectangle_conditions
 
 LAW = StepSizeLaw(tolerance=1e-3, dt_min=1e-6, dt_max=0.05)
 
@@ -61,3 +66,52 @@ def test_next_step_after_acceptance_and_failure():
     # never below dt_min
     assert LAW.after_acceptance(1e-6, 1e-6, 0.2) == LAW.dt_min
     assert LAW.after_failure(0.01) == pytest.approx(0.0025)
+
+
+class SyntheticLimitPoint:
+    """A Newton solver that fails for every growth step ending past ``tau_star`` until the
+    stepper has taken a snap step: a limit point with a known position. Records each
+    attempted step end and whether it failed."""
+
+    def __init__(self, newton, solver, tau_star):
+        self.newton, self.solver, self.tau_star = newton, solver, tau_star
+        self.attempts = []
+
+    def __getattr__(self, name):
+        return getattr(self.newton, name)
+
+    def solve(self, problem, u0, **options):
+        tau_next = getattr(problem, "tau_next", None)
+        if tau_next is not None and not self.solver.info["snaps"]:
+            failed = tau_next > self.tau_star
+            self.attempts.append((tau_next, failed))
+            if failed:
+                raise ConvergenceError("synthetic limit point", NewtonReport(iterations=3))
+        return self.newton.solve(problem, u0, **options)
+
+
+@pytest.mark.parametrize("tau_star", [0.1234, 0.2071])
+def test_steps_close_in_on_a_limit_point_without_overshooting_it(tau_star):
+    """After a failed step the stepper keeps its step length and lands on the failed
+    step's end: no attempt goes past the first failure, each failure narrows the interval
+    holding the limit point by the failure factor 4, and the snap step starts at most
+    4 * snap.below before the limit point."""
+    grid = rectangle_grid(length=0.4, core_depth=0.2, cortex_thickness=0.05, cells_per_thickness=1)
+    model = GrowthModel(grid, Material(1.0, 20.0), GrowthLaw(2.5e-2), [BandImperfection()])
+    pde = StressDrivenGrowth(model, rectangle_conditions())
+    below = 1e-4
+    solver = ImplicitGrowthSolver(pde, snap=SnapStep(below=below), dt_max=0.02)
+    pde.newton = SyntheticLimitPoint(pde.newton, solver, tau_star)
+    state = pde.initial_state()
+    solver.make_stepper(state, dt=0.02)(state, 0.0, tau_star + 0.05)
+    assert solver.info["snaps"] == 1
+    ends = np.array([end for end, _ in pde.newton.attempts])
+    failed = np.array([f for _, f in pde.newton.attempts])
+    first = int(np.argmax(failed))
+    assert ends[first:].max() <= ends[first] + 1e-14  # never past the first failed end
+    last_ok = ends[~failed].max()  # where the snap step starts
+    assert tau_star - 4 * below <= last_ok <= tau_star
+    # each failure narrows the interval [last success, failed end] by 4, from the first
+    # failed step's length down to below snap.below
+    length = ends[first] - ends[:first][~failed[:first]].max()
+    assert failed.sum() <= np.ceil(np.log(length / below) / np.log(4)) + 1

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from gridfold.grids import CORTEX, rectangle_grid
 from gridfold.mechanics import (
@@ -121,3 +122,39 @@ def test_a_kept_factorisation_is_not_used_for_another_problem():
     with pytest.raises(ConvergenceError):
         solver.solve(hard, hard.free_vector(hard.grid.node_positions))
     assert solver._factorized_for is None  # a failed solve keeps no factorisation
+
+
+class _NoRoot:
+    """R(u) = arctan(u) + 2 on one unknown, without an energy: it has no root (R > 2 - pi/2),
+    and Newton's full steps keep lowering |R| towards that bound while they grow without
+    limit (the Jacobian 1/(1 + u^2) vanishes): a solve that creeps, as past a limit point."""
+
+    symmetric = False
+    force_scale = 1.0
+    min_cell_size = 1.0
+
+    def energy_residual(self, u):
+        return None, np.arctan(u) + 2
+
+    def linearize(self, u):
+        matrix = sp.csr_matrix(np.array([[1 / (1 + u[0] ** 2)]]))
+        return None, np.arctan(u) + 2, matrix
+
+
+@pytest.mark.parametrize("stall_iterations", [2, 3, 4])
+def test_a_creeping_solve_is_given_up_as_stalled(stall_iterations):
+    solver = NewtonSolver(stall_iterations=stall_iterations, max_iterations=50)
+    with pytest.raises(ConvergenceError, match="stalled") as info:
+        solver.solve(_NoRoot(), np.array([0.0]), give_up_stalled=True)
+    norms = info.value.report.residual_norms
+    # it stops at the first window without a halving of |R|, not before
+    assert norms[-1] > 0.5 * norms[-1 - stall_iterations]
+    window = range(stall_iterations, len(norms) - 1)
+    assert all(norms[k] <= 0.5 * norms[k - stall_iterations] for k in window)
+
+
+def test_without_stall_detection_the_creeping_solve_goes_on():
+    with pytest.raises(ConvergenceError) as info:
+        NewtonSolver(max_iterations=50).solve(_NoRoot(), np.array([0.0]))
+    assert "stalled" not in str(info.value)
+    assert info.value.report.iterations > 6  # past where the stall test stops it

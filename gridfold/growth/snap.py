@@ -174,7 +174,7 @@ class SnapStep:
             h = min(h, tau_limit - t)
             viscous.prepare(g, t + h, h, u)
             try:
-                u_next, report = newton.solve(viscous, u)
+                u_next, report = newton.solve(viscous, u, give_up_stalled=True)
             except ConvergenceError as err:
                 iterations += err.report.iterations
                 factorizations += err.report.factorizations

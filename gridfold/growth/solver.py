@@ -44,7 +44,10 @@ class StepSizeLaw:
     ``error <= tolerance``; the next step is ``dtau * factor`` with
     ``factor = clip(safety sqrt(tolerance / error), min_factor, max_factor)`` (the error is
     second order in dtau), within ``[dt_min, dt_max]``. A step whose Newton solve fails is
-    cut by ``failure_factor``.
+    cut by ``failure_factor``, and the steps after it keep that length and land on the end
+    of the failed step, until one reaches it: near a limit point each failure then narrows
+    the interval known to hold it by ``failure_factor`` (growing the step after each success
+    would overshoot it again and narrow it by only half per failure).
 
     Parameters
     ----------
@@ -161,19 +164,22 @@ class ImplicitGrowthSolver(SolverBase):
 
     def _equilibrium(self, problem, pde, dtau):
         """Newton from the linear extrapolation of the last step (cut to 0.9 of its
-        collision-free fraction with self-contact), or, if that fails (the extrapolation of a
-        step cut very short can invert cells), from the last state."""
+        collision-free fraction with self-contact), or, if that fails at its first iteration
+        (the extrapolation of a step cut very short can invert cells), from the last state.
+        A solve that fails later (it stalled, or ran out of iterations) is not repeated: the
+        step itself is too long, or past a limit point, and the last state fares no better
+        (measured: every such retry on the fig 8 ellipsoid failed too)."""
         predictor = dtau * pde.velocity
         fraction = problem.max_step_fraction(pde.u, predictor) if np.any(predictor) else 1.0
         if fraction < 1.0:  # self-contact: the extrapolation must not cross the surface
             predictor *= 0.9 * fraction
         try:
-            return pde.newton.solve(problem, pde.u + predictor)
+            return pde.newton.solve(problem, pde.u + predictor, give_up_stalled=True)
         except ConvergenceError as first:
-            if not np.any(pde.velocity):
+            if not np.any(pde.velocity) or first.report.iterations > 1:
                 raise
             try:
-                u_new, report = pde.newton.solve(problem, pde.u)
+                u_new, report = pde.newton.solve(problem, pde.u, give_up_stalled=True)
             except ConvergenceError:
                 raise first from None
             report.iterations += first.report.iterations
@@ -248,6 +254,9 @@ class ImplicitGrowthSolver(SolverBase):
                 self.info["equilibrium_solves"] += 1
                 rate = pde.log_growth_rate(growth_r, growth_t, t, include_sources=False)
             stop_reason = None
+            # the end of the last failed step: until a step reaches it, steps do not grow
+            # and land on it (a limit point lies before it, or the step was too long)
+            failed_at = None
 
             def accepted(record):
                 self.info["steps"] += 1
@@ -257,6 +266,8 @@ class ImplicitGrowthSolver(SolverBase):
             while t < t_end * (1 - 1e-14) - 1e-15 and stop_reason is None:
                 dtau_planned = self.info["dt_current"]
                 dtau = min(dtau_planned, t_end - t)
+                if failed_at is not None:
+                    dtau = min(dtau, failed_at - t)
                 ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + dtau)]
                 if ahead.size:
                     dtau = ahead[0] - t
@@ -269,10 +280,12 @@ class ImplicitGrowthSolver(SolverBase):
                     self.info["newton_iterations"] += err.report.iterations
                     self.info["factorizations"] += err.report.factorizations
                     self.info["dt_current"] = law.after_failure(dtau)
+                    failed_at = t + dtau
                     if self.snap is not None and self.info["dt_current"] < self.snap.below:
                         t, log_growth, rate, stop_reason = self._snap_step(
                             problem, log_growth, t, dtau, t_end, accepted
                         )
+                        failed_at = None
                         continue
                     if self.info["dt_current"] < law.dt_min:
                         msg = (
@@ -297,6 +310,7 @@ class ImplicitGrowthSolver(SolverBase):
                         t, log_growth, rate, stop_reason = self._snap_step(
                             problem, log_growth, t, dtau, t_end, accepted
                         )
+                        failed_at = None
                         continue
                     if dtau * factor < law.dt_min:
                         # the rates blow up: an elastic snap or a crease, not a step problem
@@ -313,6 +327,11 @@ class ImplicitGrowthSolver(SolverBase):
                 log_growth, rate, t = log_growth_new, rate_new, t + dtau
                 self.last_accepted = (t, log_growth, rate)
                 self.info["dt_current"] = law.after_acceptance(dtau, dtau_planned, factor)
+                if failed_at is not None:
+                    if t >= failed_at - 1e-14:
+                        failed_at = None
+                    else:  # march on to the failed step's end with steps of this length
+                        self.info["dt_current"] = min(self.info["dt_current"], dtau)
                 stop_reason = accepted(StepRecord(t, dtau, report.iterations, error))
             self._rate = (t, rate)
             pde.op.set_growth(np.exp(log_growth[:, 0]), np.exp(log_growth[:, 1]))

@@ -83,6 +83,9 @@ class NewtonSolver:
         Keep the tangent's factorisation while it contracts the residual (modified Newton).
     reuse_contraction : float
         Largest accepted ratio of residual norms after a step with a kept factorisation.
+    stall_iterations : int
+        With ``solve(..., give_up_stalled=True)``: give up when the residual norm has
+        fallen by less than a factor 2 over this many iterations.
     """
 
     residual_tol: float = 1e-9
@@ -92,6 +95,7 @@ class NewtonSolver:
     linear_solver: str | LinearSolver = "superlu"
     reuse_factorization: bool = False
     reuse_contraction: float = 0.25
+    stall_iterations: int = 3
 
     def __post_init__(self):
         if isinstance(self.linear_solver, str):
@@ -122,8 +126,18 @@ class NewtonSolver:
         report.increment_norm = float(np.max(np.abs(step)))
         return trial, trial_energy, trial_residual, trial_norm
 
-    def solve(self, op: HyperelasticOperator, u0: np.ndarray) -> tuple[np.ndarray, NewtonReport]:
+    def solve(
+        self, op: HyperelasticOperator, u0: np.ndarray, *, give_up_stalled: bool = False
+    ) -> tuple[np.ndarray, NewtonReport]:
         """Equilibrium positions starting from ``u0`` (not modified).
+
+        With ``give_up_stalled`` a solve whose residual creeps (less than a halving over
+        ``stall_iterations`` iterations) is given up at once: damped Newton that creeps like
+        this is the signature of a state with no equilibrium nearby (a growth step past a
+        limit point), where the iteration limit would be reached at the same residual. A
+        caller that can shorten its step (the growth stepper) does better to do so; a
+        caller that cannot (a fixed load) leaves it off, as a creeping solve may still
+        converge.
 
         ``op`` is a :class:`HyperelasticOperator` or any problem with the same interface
         (``energy_residual``, ``linearize``, ``force_scale``, ``min_cell_size`` and
@@ -148,12 +162,12 @@ class NewtonSolver:
             report.reason = "initial state has an inverted cell"
             raise ConvergenceError(report.reason, report)
         try:
-            return self._iterate(op, u, energy, residual, norm, atol, report)
+            return self._iterate(op, u, energy, residual, norm, atol, report, give_up_stalled)
         except ConvergenceError:
             self.forget_factorization()
             raise
 
-    def _iterate(self, op, u, energy, residual, norm, atol, report):
+    def _iterate(self, op, u, energy, residual, norm, atol, report, give_up_stalled):
         for iteration in range(1, self.max_iterations + 1):
             if norm <= atol:
                 report.converged = True
@@ -241,6 +255,12 @@ class NewtonSolver:
                 report.converged = True
                 report.reason = "increment"
                 return u, report
+            if give_up_stalled and self._stalled(report.residual_norms, atol):
+                report.reason = (
+                    f"stalled: |R| fell by less than 2x in {self.stall_iterations} iterations "
+                    f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
+                )
+                raise ConvergenceError(f"Newton iteration {iteration}: {report.reason}", report)
         if norm <= atol:
             report.converged = True
             report.reason = "residual"
@@ -250,6 +270,14 @@ class NewtonSolver:
             f"(|R| = {norm:.3e}, tolerance {atol:.3e})"
         )
         raise ConvergenceError(report.reason, report)
+
+    def _stalled(self, norms: list[float], atol: float) -> bool:
+        """Whether the last ``stall_iterations`` iterations shrank |R| by less than 2x
+        (above the round-off floor, where slow progress is expected)."""
+        n = self.stall_iterations
+        if n <= 0 or len(norms) <= n or norms[-1] <= ROUND_OFF_FACTOR * atol:
+            return False
+        return norms[-1] > 0.5 * norms[-1 - n]
 
 
 def _step_limit(op, u, step) -> float:
