@@ -139,10 +139,11 @@ for name in args.presets if "presets" in args.parts else ():
 
 rows = [
     "| preset | body | Γ_G | paper τ | τ reached | why it stopped | folds (section) | folds/rad "
-    "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | Newton its | snaps "
-    "| contact pairs (max) | min gap / h | self-crossing states | CPU s | wall s | the paper |",
+    "| dominant mode | λ/h mean | λ/h middle | λ/h eq 11 | amplitude / h | GI | Newton its "
+    "| snaps | contact pairs (max) | min gap / h | self-crossing states | CPU s | wall s "
+    "| the paper |",
     "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-    "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
 ]
 for name, s in summaries.items():
     scene = s["scene"]
@@ -156,6 +157,7 @@ for name, s in summaries.items():
         f"{fmt(folds.wavelength_mean and folds.wavelength_mean / h)} | "
         f"{fmt(folds.wavelength_spacing and folds.wavelength_spacing / h)} | "
         f"{s['predicted_wavelength_over_thickness']:.3g} | {folds.fold_amplitude / h:.2f} | "
+        f"{folds.gyrification_index:.3f} | "
         f"{s['n_newton_iterations']} | {s['n_snaps']} | {fmt(s['contact_pairs'], 'd')} | "
         f"{fmt(s['min_gap'])} | {len(stored.self_crossing_times())} of {len(stored.times)} | "
         f"{s['cpu_time_s']:.0f} | {s['wall_time_s']:.0f} | {PAPER_SAYS[name]} |"

@@ -116,6 +116,7 @@ for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
         f"| {name} | {scene['growth']['gamma_g']:.1e} | {h:g} | {scene['meta']['paper_tau']:g} | "
         f"{fmt(summary['tau_onset'], '.4f')} | {fmt(tau_at(runs / name, 1.0), '.4f')} | "
         f"{fmt(measured)} | {fmt(fft)} | {predicted:.3g} | {fmt(ratio, '.2f')} | "
+        f"{summary['n_folds']} | {summary['gyrification_index']:.3f} | "
         f"{pattern.get('radial_tension_in_gyri')} | "
         f"{pattern.get('tangential_tension_beneath_sulci')} | "
         f"{pattern.get('tangential_compression_in_gyri')} | {cost(summary, runs / name)} |"
@@ -124,11 +125,11 @@ for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
 table = "\n".join(
     [
         "| case | Γ_G | h | paper τ | our onset τ (0.1 h) | our τ at 1 h | λ/h (sulci) "
-        "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | radial tension in gyri "
+        "| λ/h (FFT) | λ/h eq 11 | measured / eq 11 | folds | GI | radial tension in gyri "
         "| tangential tension beneath sulci | tangential compression in gyri "
         "| Newton its | snaps | self-crossing states | CPU s | wall s |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | --- "
-        "| ---: | ---: | ---: | ---: | ---: |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |",
         *rows,
     ]
 )
@@ -186,10 +187,10 @@ if not args.quick:
     )
     # past the preset's stop: every preset on to a fold of 2 h
     lines = [
-        "| case | τ at 1 h | τ at 2 h | τ reached | why it stopped | λ/h (sulci) "
+        "| case | τ at 1 h | τ at 2 h | τ reached | why it stopped | λ/h (sulci) | GI "
         "| contact pairs (max) | min gap / h | Newton its | snaps | self-crossing states "
         "| CPU s | wall s |",
-        "| --- | ---: | ---: | ---: | --- " + "| ---: " * 8 + "|",
+        "| --- | ---: | ---: | ---: | --- " + "| ---: " * 9 + "|",
     ]
     for name in FIG2 + FIG5 + ["fig3a", "fig3b"]:
         label = f"{name}_2h"
@@ -199,7 +200,8 @@ if not args.quick:
         lines.append(
             f"| {name} | {fmt(tau_at(runs / label, 1.0), '.4f')} | "
             f"{fmt(tau_at(runs / label, 2.0), '.4f')} | {summary['tau_final']:.4f} | {stop} | "
-            f"{fmt(summary['wavelength_over_thickness'])} | {fmt(summary['contact_pairs'], 'd')} "
+            f"{fmt(summary['wavelength_over_thickness'])} | "
+            f"{summary['gyrification_index']:.3f} | {fmt(summary['contact_pairs'], 'd')} "
             f"| {fmt(summary['min_gap'])} | {cost(summary, runs / label)} |"
         )
     sections.append("## On to a fold of 2 h\n\n" + "\n".join(lines) + "\n")

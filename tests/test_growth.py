@@ -58,7 +58,7 @@ def _held_block_reference(tau_end):
     )
 
 
-def _held_block_run(tmp_path, tolerance, tau_end):
+def _held_block_run(tmp_path, tolerance, tau_end, stepper="implicit-growth"):
     grid = _small_grid()
     x = grid.node_positions[:, 0]
     conditions = [
@@ -68,12 +68,18 @@ def _held_block_run(tmp_path, tolerance, tau_end):
     law = GrowthLaw(GAMMA, target_radial=TARGETS[0], target_tangential=TARGETS[1])
     setup = GrowthSetup(grid, Material(beta=1.0, bulk_ratio=100.0), law, [], conditions, h)
     settings = RunSettings(
-        tau_end, tolerance=tolerance, dt_initial=1e-4, progress=False, newton_tol=1e-12
+        tau_end,
+        tolerance=tolerance,
+        dt_initial=1e-4,
+        progress=False,
+        newton_tol=1e-12,
+        stepper=stepper,
     )
-    result = run_growth(setup, settings, tmp_path / f"tol{tolerance:g}")
+    out = tmp_path / f"{stepper}_tol{tolerance:g}"
+    result = run_growth(setup, settings, out)
     import h5py
 
-    with h5py.File(tmp_path / f"tol{tolerance:g}" / "fields.h5") as f:
+    with h5py.File(out / "fields.h5") as f:
         data = f["data"][-1]
     core = grid.cell_material != CORTEX
     return result, np.log(np.stack([data[0].ravel()[core], data[1].ravel()[core]]))
@@ -94,6 +100,28 @@ def test_growth_relaxation_matches_ode_and_error_falls_with_tolerance(tmp_path):
     # and the global error ~ sqrt(tol): a factor sqrt(10) per decade of tolerance (>= 2 here)
     assert errors[0] > 2 * errors[1] > 4 * errors[2]
     assert errors[2] < 5e-4  # 0.05 % in G at tolerance 1e-4
+
+
+def test_bdf2_is_second_order_and_more_accurate_than_backward_euler(tmp_path):
+    """The same relaxation with the BDF2 stepper: local error ~ dtau^3 = tolerance, so
+    dtau ~ tol^(1/3) and the global error ~ tol^(2/3), a factor 10^(2/3) = 4.6 per decade of
+    tolerance (>= 3.5 asserted: the step ratio and the first backward-Euler step perturb
+    it); at every tolerance below backward Euler's error (2.5x at 1e-2 to 5x at 1e-4
+    measured, in 13, 18, 31 steps against 11, 18, 40)."""
+    tau_end = 0.1
+    reference = _held_block_reference(tau_end).y[:, -1]
+    errors, steps = {}, {}
+    for stepper in ("implicit-growth", "implicit-bdf2"):
+        for tolerance in (1e-2, 1e-3, 1e-4):
+            result, log_growth = _held_block_run(tmp_path, tolerance, tau_end, stepper)
+            assert result.converged and result.tau_final == pytest.approx(tau_end)
+            errors[stepper, tolerance] = np.abs(log_growth[:, 0] - reference).max()
+            steps[stepper, tolerance] = result.counters["steps"]
+    print("errors in log G against solve_ivp:", errors, "steps:", steps)
+    bdf2 = [errors["implicit-bdf2", tol] for tol in (1e-2, 1e-3, 1e-4)]
+    assert bdf2[0] > 3.5 * bdf2[1] > 3.5**2 * bdf2[2]
+    for tolerance in (1e-2, 1e-3, 1e-4):
+        assert errors["implicit-bdf2", tolerance] < errors["implicit-growth", tolerance]
 
 
 # --- effects --------------------------------------------------------------------------------

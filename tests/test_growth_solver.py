@@ -6,6 +6,7 @@ import pytest
 
 from gridfold.grids import rectangle_grid
 from gridfold.growth import BandImperfection, GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.growth.implicit import bdf2_start
 from gridfold.growth.snap import SnapStep
 from gridfold.growth.solver import ImplicitGrowthSolver, StepSizeLaw
 from gridfold.mechanics import ConvergenceError, Material, NewtonReport, rectangle_conditions
@@ -115,3 +116,32 @@ def test_steps_close_in_on_a_limit_point_without_overshooting_it(tau_star):
     # failed step's length down to below snap.below
     length = ends[first] - ends[:first][~failed[:first]].max()
     assert failed.sum() <= np.ceil(np.log(length / below) / np.log(4)) + 1
+
+
+@pytest.mark.parametrize("omega", [0.5, 1.0, 2.0])
+def test_bdf2_step_and_its_error_estimate_are_third_order_locally(omega):
+    """Variable-step BDF2 (bdf2_start) on dL/dtau = -k L from the exact L at tau_n-1 and
+    tau_n = 0: its local error |L_n+1 - exp(-k dtau)| falls as dtau^3 (log-log slope 3
+    within 0.1), and error_second_order, from the three rates -k L, is within 20 % of it
+    (their ratio is 1 + O(k dtau)) at every step ratio omega."""
+    k = 2.0
+    law = StepSizeLaw(tolerance=1e-3, dt_min=1e-6, dt_max=0.05, order=2)
+    steps = np.array([2e-3, 4e-3, 8e-3, 1.6e-2])
+    growing = np.array([True])
+    estimates, true_errors = [], []
+    for dtau in steps:
+        dtau_previous = dtau / omega
+        previous, current = np.exp(k * dtau_previous), 1.0
+        start, weight = bdf2_start(np.array(current), np.array(previous), omega)
+        new = start / (1 + k * weight * dtau)
+        rates = tuple(np.array([[-k * value, 0.0]]) for value in (previous, current, new))
+        estimates.append(law.error_second_order(dtau, dtau_previous, rates, growing))
+        true_errors.append(abs(new - np.exp(-k * dtau)))
+    assert np.polyfit(np.log(steps), np.log(true_errors), 1)[0] == pytest.approx(3.0, abs=0.1)
+    np.testing.assert_allclose(estimates, true_errors, rtol=0.2)
+
+
+def test_second_order_factor_is_the_cube_root_law():
+    law = StepSizeLaw(tolerance=1e-3, dt_min=1e-6, dt_max=0.05, order=2)
+    assert law.factor(law.tolerance / 8) == pytest.approx(1.8)
+    assert law.factor(law.tolerance) == pytest.approx(0.9)

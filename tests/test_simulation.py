@@ -152,11 +152,11 @@ def test_a_run_that_fails_midway_stores_its_last_converged_state(
 
     solve, calls = NewtonSolver.solve, {"n": 0}
 
-    def failing(self, problem, u0):
+    def failing(self, problem, u0, **options):
         calls["n"] += 1
         if calls["n"] >= fail_at_solve:
             raise ConvergenceError("forced", NewtonReport(reason="forced"))
-        return solve(self, problem, u0)
+        return solve(self, problem, u0, **options)
 
     monkeypatch.setattr(NewtonSolver, "solve", failing)
     grid = rectangle_grid(length=0.4, core_depth=0.3, cortex_thickness=0.05, cells_per_thickness=1)

@@ -12,6 +12,15 @@ from .model import GrowthModel
 _EMPTY = np.zeros(0)
 
 
+def bdf2_start(current: np.ndarray, previous: np.ndarray, omega: float):
+    """The variable-step BDF2 step as a backward-Euler one: ``(L*, weight)`` such that
+    ``L_n+1 = L* + weight dtau f(L_n+1)`` is BDF2 from ``previous`` (tau_n-1) and
+    ``current`` (tau_n) with the step ratio ``omega = dtau / (tau_n - tau_n-1)``:
+    ``L* = ((1+w)^2 L_n - w^2 L_n-1) / (1+2w)``, ``weight = (1+w) / (1+2w)``."""
+    start = ((1 + omega) ** 2 * current - omega**2 * previous) / (1 + 2 * omega)
+    return start, (1 + omega) / (1 + 2 * omega)
+
+
 class ImplicitGrowthStep:
     """Equilibrium of the step tau_n -> tau_n + dtau with the core growth condensed out.
 
@@ -98,16 +107,34 @@ class ImplicitGrowthStep:
         tau_next: float,
         dtau: float,
         u_start: np.ndarray | None = None,
+        previous: tuple[np.ndarray, float] | None = None,
     ) -> None:
         """Set up the step from log G at tau_n (n_cells, 2) to tau_next = tau_n + dtau;
-        ``u_start`` (the positions at tau_n) is needed with a viscosity."""
+        ``u_start`` (the positions at tau_n) is needed with a viscosity.
+
+        With ``previous`` = (log G at tau_n-1, tau_n - tau_n-1) the step is the variable-step
+        BDF2 one instead of backward Euler. With omega = dtau / (tau_n - tau_n-1), BDF2
+
+            (1+2w)/(1+w) L_n+1 - (1+w) L_n + w^2/(1+w) L_n-1 = dtau f(L_n+1)
+
+        is backward Euler from the start ``L* = ((1+w)^2 L_n - w^2 L_n-1) / (1+2w)`` with the
+        step ``dtau (1+w)/(1+2w)`` (:attr:`log_growth_start`, :attr:`dtau_effective`), so
+        the same local update and condensed tangent solve it; the additive sources are scaled
+        by the same factor.
+        """
         model = self.model
         if self.viscosity and u_start is None:
             raise ValueError("a viscous step needs the positions at the start of the step")
         self.u_start = None if u_start is None else np.array(u_start, dtype=float)
-        self.log_growth_start = np.ascontiguousarray(log_growth_start, dtype=float)
+        start = np.array(log_growth_start, dtype=float)
+        weight = 1.0  # dtau_effective / dtau
+        if previous is not None:
+            grow = self.growing
+            start[grow], weight = bdf2_start(start[grow], previous[0][grow], dtau / previous[1])
+        self.log_growth_start = np.ascontiguousarray(start)
         self._log_growth_local = self.log_growth_start.copy()
         self.dtau = dtau
+        self.dtau_effective = weight * dtau
         self.tau_next = tau_next
         growth_r = np.exp(self.log_growth_start[:, 0])
         growth_t = np.exp(self.log_growth_start[:, 1])
@@ -117,14 +144,16 @@ class ImplicitGrowthStep:
         self.op.growth_r, self.op.growth_t = growth_r, growth_t
         target_t = model.tangential_target(tau_next)
         source = model.radial_source_integral(tau_next - dtau, tau_next)
-        self.source_increment = _EMPTY if source is None else np.ascontiguousarray(source)
+        self.source_increment = (
+            _EMPTY if source is None else np.ascontiguousarray(weight * np.asarray(source))
+        )
         self.target_tangential_cells = (
             _EMPTY if target_t is None else np.ascontiguousarray(target_t, dtype=float)
         )
         self._step_data = step_kernel.GrowthStepData(
             growing=self.growing,
             log_growth_start=self.log_growth_start,
-            dtau_gamma=float(dtau / model.law.gamma_g),
+            dtau_gamma=float(self.dtau_effective / model.law.gamma_g),
             inv_stress_scale=float(1.0 / model.stress_scale),
             target_radial=float(model.law.target_radial),
             target_tangential=float(model.law.target_tangential),

@@ -32,22 +32,19 @@ class GrowthStepError(RuntimeError):
 
 @dataclass(frozen=True)
 class StepSizeLaw:
-    """Error control of the backward-Euler growth step: the error estimate of a step and the
-    size of the next one, apart from the stepping loop (as py-pde's adaptive solvers keep
-    theirs).
+    """Error control of the implicit growth step: the error estimate of a step and the size
+    of the next one, apart from the stepping loop (as py-pde's adaptive solvers keep theirs).
 
-    The local error of a step of size dtau is estimated as
+    The local error of a backward-Euler step of size dtau is estimated as
 
         error = dtau/2 * max |dL/dtau (end) - dL/dtau (start)|,   L = log G,
 
-    over the growing cells: the leading error term of backward Euler. A step is accepted if
-    ``error <= tolerance``; the next step is ``dtau * factor`` with
-    ``factor = clip(safety sqrt(tolerance / error), min_factor, max_factor)`` (the error is
-    second order in dtau), within ``[dt_min, dt_max]``. A step whose Newton solve fails is
-    cut by ``failure_factor``, and the steps after it keep that length and land on the end
-    of the failed step, until one reaches it: near a limit point each failure then narrows
-    the interval known to hold it by ``failure_factor`` (growing the step after each success
-    would overshoot it again and narrow it by only half per failure).
+    over the growing cells: its leading error term (of a BDF2 step:
+    :meth:`error_second_order`). A step is accepted if ``error <= tolerance``; the next step
+    is ``dtau * factor`` with
+    ``factor = clip(safety (tolerance / error)^(1/(order+1)), min_factor, max_factor)`` (the
+    local error is of order ``order + 1`` in dtau), within ``[dt_min, dt_max]``. A step
+    whose Newton solve fails is cut by ``failure_factor``.
 
     Parameters
     ----------
@@ -55,6 +52,8 @@ class StepSizeLaw:
         Largest accepted error estimate.
     dt_min, dt_max : float
         Bounds of the step.
+    order : {1, 2}
+        Order of the stepper (1: backward Euler, 2: BDF2).
     safety, min_factor, max_factor, failure_factor : float
         The controller's constants.
     """
@@ -62,6 +61,7 @@ class StepSizeLaw:
     tolerance: float
     dt_min: float
     dt_max: float
+    order: int = 1
     safety: float = 0.9
     min_factor: float = 0.2
     max_factor: float = 2.0
@@ -76,9 +76,34 @@ class StepSizeLaw:
             return 0.0
         return 0.5 * dtau * float(np.max(np.abs(rate_end[growing] - rate_start[growing])))
 
+    def error_second_order(
+        self,
+        dtau: float,
+        dtau_previous: float,
+        rates: tuple[np.ndarray, np.ndarray, np.ndarray],
+        growing: np.ndarray,
+    ) -> float:
+        """The error estimate of a variable-step BDF2 step from the rates d L/dtau at
+        tau_n-1, tau_n and tau_n+1: its local truncation error
+
+            (1+w)^2 / (6 w (1+2w)) dtau^3 |d3L/dtau3|,   w = dtau / dtau_previous
+
+        (2/9 dtau^3 |d3L/dtau3| at constant steps), with d3L/dtau3 = d2(rate)/dtau2 from the
+        second divided difference of the three rates; 0 when no cell grows."""
+        if not growing.any():
+            return 0.0
+        before, start, end = (r[growing] for r in rates)
+        third = 2 * ((end - start) / dtau - (start - before) / dtau_previous)
+        third /= dtau + dtau_previous
+        omega = dtau / dtau_previous
+        constant = (1 + omega) ** 2 / (6 * omega * (1 + 2 * omega))
+        return constant * dtau**3 * float(np.max(np.abs(third)))
+
     def factor(self, error: float) -> float:
-        """The step-size factor for a step with this error estimate."""
-        ideal = self.safety * np.sqrt(self.tolerance / max(error, 1e-300))
+        """The step-size factor for a step with this error estimate (of order
+        ``order + 1`` in the step)."""
+        ratio = self.tolerance / max(error, 1e-300)
+        ideal = self.safety * ratio ** (1 / (self.order + 1))
         return min(self.max_factor, max(self.min_factor, ideal))
 
     def accepts(self, error: float) -> bool:
@@ -112,7 +137,10 @@ class ImplicitGrowthSolver(SolverBase):
     backward-Euler error term) of the stress-driven rate (the additive sources are integrated
     exactly), against ``tolerance``; the next step is
     dtau * clip(0.9 sqrt(tolerance / error), 0.2, 2), at most ``dt_max``. A step whose Newton
-    solve fails is cut by 4. A step that would have to be cut below
+    solve fails is cut by 4, and the steps after it keep that length and land on the end of
+    the failed step, until one reaches it: near a limit point each failure then narrows the
+    interval known to hold it by 4 (growing the step after each success would overshoot it
+    again and narrow it by only half per failure). A step that would have to be cut below
     ``dt_min`` (a failed solve, or the error estimate) raises :class:`GrowthStepError`: at an
     elastic snap or a crease the rates diverge and no step size is accurate. With a
     ``snap`` (:class:`~gridfold.growth.snap.SnapStep`) a failed solve that would cut the step
@@ -120,6 +148,19 @@ class ImplicitGrowthSolver(SolverBase):
     as a snap step instead, and stepping resumes after it. Steps land on
     the effects' breakpoints (e.g. the end of the eq 13 imperfection) and on the
     Controller's interrupt times.
+
+    With ``order=2`` and a ``displacement_scale`` (a length: the runner passes the cortex
+    thickness) the error of a step is the larger of that of log G and the same estimate
+    applied to the node positions in units of the scale, so that a fold that grows fast
+    while log G changes slowly (near an instability) limits the step too.
+
+    With ``order=2`` the steps are variable-step BDF2 (second order, L-stable for any step
+    ratio up to 1 + sqrt(2); the ratio here is at most 2) through
+    :meth:`ImplicitGrowthStep.prepare`'s ``previous`` argument, with the error estimate
+    :meth:`StepSizeLaw.error_second_order`. BDF2 needs the accepted state before the last:
+    the first step, the step after a snap, and a step that starts on a breakpoint (where the
+    sources switch off and the rate jumps) are backward-Euler steps, as is the first step
+    after a resume (the checkpoint keeps one state).
 
     ``monitors`` are called after every accepted step with the PDE and a
     :class:`StepRecord`; one that returns a string stops the run
@@ -142,11 +183,18 @@ class ImplicitGrowthSolver(SolverBase):
         viscosity: float = 0.0,
         viscous_length: float = 1.0,
         snap: SnapStep | None = None,
+        order: int = 1,
+        displacement_scale: float | None = None,
     ):
         super().__init__(pde, backend=backend)
         if not tolerance > 0:
             msg = f"tolerance must be > 0, got {tolerance!r}"
             raise ValueError(msg)
+        if order not in (1, 2):
+            msg = f"order must be 1 (backward Euler) or 2 (BDF2), got {order!r}"
+            raise ValueError(msg)
+        self.order = order
+        self.displacement_scale = displacement_scale
         self.tolerance = tolerance
         self.dt_max = dt_max
         self.dt_min = dt_min
@@ -155,6 +203,7 @@ class ImplicitGrowthSolver(SolverBase):
         self.viscous_length = viscous_length
         self.snap = snap
         self._rate = None  # d log G / dtau at the end of the last step, and its tau
+        self._before = None  # BDF2: (tau, the accepted state before the last one)
         self.last_accepted = None  # (tau, log G, d log G / dtau) of the last accepted step
 
     def restore(self, tau: float, rate: np.ndarray) -> None:
@@ -187,14 +236,34 @@ class ImplicitGrowthSolver(SolverBase):
             return u_new, report
 
     @staticmethod
-    def _stress_driven_rate(problem, log_growth, log_growth_new, dtau):
-        """d L/dtau over the step without the additive sources: those (eqs 13, 15) are
+    def _stress_driven_rate(problem, log_growth_new):
+        """d L/dtau at the step end without the additive sources, from the step's implicit
+        update L_new = L* + dtau* (rate + source / G_r): the sources (eqs 13, 15) are
         integrated exactly and switch off at breakpoints, where the rate jumps, so the error
         is that of the stress-driven rate."""
-        rate = (log_growth_new - log_growth) / dtau
+        dtau = problem.dtau_effective
+        rate = (log_growth_new - problem.log_growth_start) / dtau
         if problem.source_increment.size:
             rate[:, 0] -= problem.source_increment / np.exp(log_growth_new[:, 0]) / dtau
         return rate
+
+    def _displacement_error(self, path, t_new, u_new, before):
+        """The BDF2 error estimate applied to the node positions (the growing fold): the
+        local truncation error constant times dtau^3 max |d3u/dtau3| over
+        ``displacement_scale``, with d3u/dtau3 from the third divided difference of the
+        positions at the last three accepted states and the step end."""
+        times = [p[0] for p in path] + [t_new]
+        table = [p[1] for p in path] + [u_new]
+        for order in range(1, 4):  # Newton's divided differences, in place
+            table = [
+                (table[k + 1] - table[k]) / (times[k + order] - times[k])
+                for k in range(len(table) - 1)
+            ]
+        dtau = t_new - times[-2]
+        omega = dtau / before[2]
+        constant = (1 + omega) ** 2 / (6 * omega * (1 + 2 * omega))
+        third = 6 * np.max(np.abs(table[0]))
+        return constant * dtau**3 * float(third) / self.displacement_scale
 
     def _snap_step(self, problem, log_growth, t, dtau, t_end, accepted):
         """A snap step over ``dtau`` from the accepted (log_growth, t), taken as an accepted
@@ -225,7 +294,7 @@ class ImplicitGrowthSolver(SolverBase):
         pde = self.pde
         model = pde.model
         problem = ImplicitGrowthStep(pde.op, model, self.viscosity, self.viscous_length)
-        law = StepSizeLaw(self.tolerance, self.dt_min, self.dt_max)
+        law = StepSizeLaw(self.tolerance, self.dt_min, self.dt_max, self.order)
         growing = model.growing
         breakpoints = np.array(model.breakpoints())
         # info["dt"] stays None: the Controller then fires trackers exactly on their times
@@ -257,6 +326,10 @@ class ImplicitGrowthSolver(SolverBase):
             # the end of the last failed step: until a step reaches it, steps do not grow
             # and land on it (a limit point lies before it, or the step was too long)
             failed_at = None
+            # BDF2: (log G, rate, step) of the accepted state before the last, or None
+            before, path = (None, [])
+            if self._before and self._before[0] == t:
+                _, before, path = self._before
 
             def accepted(record):
                 self.info["steps"] += 1
@@ -271,7 +344,8 @@ class ImplicitGrowthSolver(SolverBase):
                 ahead = breakpoints[(breakpoints > t + 1e-14) & (breakpoints < t + dtau)]
                 if ahead.size:
                     dtau = ahead[0] - t
-                problem.prepare(log_growth, t + dtau, dtau, pde.u)
+                previous = None if before is None else (before[0], before[2])
+                problem.prepare(log_growth, t + dtau, dtau, pde.u, previous)
                 self.info["equilibrium_solves"] += 1
                 try:
                     u_new, report = self._equilibrium(problem, pde, dtau)
@@ -285,7 +359,8 @@ class ImplicitGrowthSolver(SolverBase):
                         t, log_growth, rate, stop_reason = self._snap_step(
                             problem, log_growth, t, dtau, t_end, accepted
                         )
-                        failed_at = None
+                        failed_at = before = None
+                        path = []
                         continue
                     if self.info["dt_current"] < law.dt_min:
                         msg = (
@@ -297,8 +372,14 @@ class ImplicitGrowthSolver(SolverBase):
                 self.info["newton_iterations"] += report.iterations
                 self.info["factorizations"] += report.factorizations
                 log_growth_new = problem.log_growth.copy()
-                rate_new = self._stress_driven_rate(problem, log_growth, log_growth_new, dtau)
-                error = law.error(dtau, rate, rate_new, growing)
+                rate_new = self._stress_driven_rate(problem, log_growth_new)
+                if previous is None:
+                    error = law.error(dtau, rate, rate_new, growing)
+                else:
+                    rates = (before[1], rate, rate_new)
+                    error = law.error_second_order(dtau, before[2], rates, growing)
+                    if self.displacement_scale and len(path) == 3:
+                        error = max(error, self._displacement_error(path, t + dtau, u_new, before))
                 factor = law.factor(error)
                 if not law.accepts(error):
                     self.info["rejected"] += 1
@@ -310,7 +391,8 @@ class ImplicitGrowthSolver(SolverBase):
                         t, log_growth, rate, stop_reason = self._snap_step(
                             problem, log_growth, t, dtau, t_end, accepted
                         )
-                        failed_at = None
+                        failed_at = before = None
+                        path = []
                         continue
                     if dtau * factor < law.dt_min:
                         # the rates blow up: an elastic snap or a crease, not a step problem
@@ -322,6 +404,12 @@ class ImplicitGrowthSolver(SolverBase):
                         raise GrowthStepError(msg)
                     self.info["dt_current"] = dtau * factor
                     continue
+                if self.order == 2:  # no BDF2 across a breakpoint: the rate jumps there
+                    on_breakpoint = np.any(np.isclose(breakpoints, t + dtau, rtol=0, atol=1e-14))
+                    before = None if on_breakpoint else (log_growth, rate, dtau)
+                    # the accepted positions since the last restart, for the estimate
+                    path = path or [(t, pde.u)]
+                    path = [] if on_breakpoint else [*path[-2:], (t + dtau, u_new)]
                 pde.velocity = (u_new - pde.u) / dtau
                 pde.u = u_new
                 log_growth, rate, t = log_growth_new, rate_new, t + dtau
@@ -334,6 +422,7 @@ class ImplicitGrowthSolver(SolverBase):
                         self.info["dt_current"] = min(self.info["dt_current"], dtau)
                 stop_reason = accepted(StepRecord(t, dtau, report.iterations, error))
             self._rate = (t, rate)
+            self._before = (t, before, path)
             pde.op.set_growth(np.exp(log_growth[:, 0]), np.exp(log_growth[:, 1]))
             field.data[...] = np.exp(log_growth).T.reshape(shape)
             if stop_reason is not None:
@@ -341,3 +430,16 @@ class ImplicitGrowthSolver(SolverBase):
             return t
 
         return stepper
+
+
+class ImplicitBDF2GrowthSolver(ImplicitGrowthSolver):
+    """:class:`ImplicitGrowthSolver` with ``order=2``: variable-step BDF2, second order in
+    the step, with the same condensed Newton solve per step.
+
+    Registered in py-pde as ``"implicit-bdf2"``.
+    """
+
+    name = "implicit-bdf2"
+
+    def __init__(self, pde: StressDrivenGrowth, **options):
+        super().__init__(pde, order=2, **options)

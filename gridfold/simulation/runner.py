@@ -43,6 +43,8 @@ def _implicit_options(settings: RunSettings, setup: GrowthSetup) -> dict:
         "dt_min": settings.dt_min,
         "viscosity": settings.viscosity,
         "viscous_length": setup.cortex_thickness,
+        # the BDF2 stepper also watches the node positions, in cortex thicknesses
+        "displacement_scale": setup.cortex_thickness,
         "snap": None
         if settings.snap == "off"
         else SnapStep(
@@ -62,10 +64,14 @@ def _runge_kutta_options(settings: RunSettings, setup: GrowthSetup) -> dict:
 #: The steppers a run can use, by their name in py-pde's solver registry
 #: (:meth:`pde.solvers.base.SolverBase.from_name`), with the constructor options each takes
 #: from the settings.
-STEPPER_OPTIONS = {"implicit-growth": _implicit_options, "runge-kutta": _runge_kutta_options}
+STEPPER_OPTIONS = {
+    "implicit-growth": _implicit_options,
+    "implicit-bdf2": _implicit_options,
+    "runge-kutta": _runge_kutta_options,
+}
 STEPPERS = tuple(STEPPER_OPTIONS)
 #: The steppers whose runs are checkpointed and can be resumed.
-RESUMABLE_STEPPERS = ("implicit-growth",)
+RESUMABLE_STEPPERS = ("implicit-growth", "implicit-bdf2")
 
 
 @contextmanager
@@ -94,9 +100,10 @@ class RunSettings:
         tau values at which fields are stored in ``fields.h5`` (the final state always is).
     stop_fold_amplitude : float, optional
         Stop once the fold amplitude reaches this many cortex thicknesses.
-    stepper : {"implicit-growth", "runge-kutta"}
-        The implicit backward-Euler solver (default; stable for any Gamma_G), or py-pde's
-        adaptive explicit Runge-Kutta (for comparison: its step is bounded by Gamma_G).
+    stepper : {"implicit-growth", "implicit-bdf2", "runge-kutta"}
+        The implicit backward-Euler solver (default; stable for any Gamma_G), its
+        second-order BDF2 variant, or py-pde's adaptive explicit Runge-Kutta (for
+        comparison: its step is bounded by Gamma_G).
     tolerance : float
         Local error per step (log G for the implicit stepper, py-pde's absolute error on G
         for Runge-Kutta).
@@ -336,7 +343,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
     # py-pde's explicit steppers leave the mechanics at their last stage, not at the state
     # they return: equilibrate the stored state's own growth (the implicit stepper's state is
     # its step end already)
-    explicit = settings.stepper != "implicit-growth"
+    explicit = settings.stepper not in RESUMABLE_STEPPERS
 
     def store(field_state, t):
         growth_r, growth_t = eq.growth_arrays(field_state, t)
@@ -374,7 +381,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         solver.monitors = [history, stability, contact, keeper, budget, progress]
     else:
         if resume:
-            raise ValueError("resume is supported for the implicit-growth stepper only")
+            raise ValueError(f"resume is supported for the steppers {RESUMABLE_STEPPERS} only")
         solver.dt_max = settings.dt_max
         keeper = None
 
