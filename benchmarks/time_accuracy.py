@@ -32,12 +32,11 @@ TOLERANCES = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5)
 
 
 def tau_at(folder: Path, amplitude: float) -> float | None:
-    """τ where the recorded fold amplitude first reaches ``amplitude`` (cortex
-    thicknesses), linearly interpolated in the history."""
+    """τ where the recorded fold amplitude (in cortex thicknesses in ``history.json``) first
+    reaches ``amplitude``, linearly interpolated in the history."""
     record = json.loads((folder / "history.json").read_text())["history"]
     tau = np.array(record["tau"])
-    h = json.loads((folder / "summary.json").read_text())["scene"]["geometry"]
-    values = np.array(record["fold_amplitude"]) / h["cortex_thickness"]
+    values = np.array(record["fold_amplitude"])
     above = np.nonzero(values >= amplitude)[0]
     if not above.size or above[0] == 0:
         return None
