@@ -30,6 +30,12 @@ class GrowthStepError(RuntimeError):
     """The implicit stepper could not continue (the step it needs is below its minimum)."""
 
 
+def bdf2_error_constant(omega: float) -> float:
+    """C(w) of the local truncation error C dtau^3 d3L/dtau3 of variable-step BDF2 with the
+    step ratio w = dtau_n / dtau_n-1: (1+w)^2 / (6 w (1+2w)), 2/9 at constant steps."""
+    return (1 + omega) ** 2 / (6 * omega * (1 + 2 * omega))
+
+
 @dataclass(frozen=True)
 class StepSizeLaw:
     """Error control of the implicit growth step: the error estimate of a step and the size
@@ -95,9 +101,7 @@ class StepSizeLaw:
         before, start, end = (r[growing] for r in rates)
         third = 2 * ((end - start) / dtau - (start - before) / dtau_previous)
         third /= dtau + dtau_previous
-        omega = dtau / dtau_previous
-        constant = (1 + omega) ** 2 / (6 * omega * (1 + 2 * omega))
-        return constant * dtau**3 * float(np.max(np.abs(third)))
+        return bdf2_error_constant(dtau / dtau_previous) * dtau**3 * float(np.max(np.abs(third)))
 
     def factor(self, error: float) -> float:
         """The step-size factor for a step with this error estimate (of order
@@ -260,10 +264,8 @@ class ImplicitGrowthSolver(SolverBase):
                 for k in range(len(table) - 1)
             ]
         dtau = t_new - times[-2]
-        omega = dtau / before[2]
-        constant = (1 + omega) ** 2 / (6 * omega * (1 + 2 * omega))
-        third = 6 * np.max(np.abs(table[0]))
-        return constant * dtau**3 * float(third) / self.displacement_scale
+        third = 6 * float(np.max(np.abs(table[0])))
+        return bdf2_error_constant(dtau / before[2]) * dtau**3 * third / self.displacement_scale
 
     def _snap_step(self, problem, log_growth, t, dtau, t_end, accepted):
         """A snap step over ``dtau`` from the accepted (log_growth, t), taken as an accepted
