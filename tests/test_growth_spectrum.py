@@ -10,8 +10,13 @@ from gridfold.analysis.growth_spectrum import (
     modal_growth_rates,
 )
 from gridfold.grids import rectangle_grid
-from gridfold.growth import GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.growth import BandImperfection, GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.io.checkpoint import Checkpoint
+from gridfold.io.fields import RunFields
 from gridfold.mechanics import Material, rectangle_conditions
+from gridfold.simulation import GrowthSetup, RunSettings, run_growth
+from gridfold.simulation.monitors import History, OnsetSpectrum, Stability
+from gridfold.simulation.resume import restore
 
 
 def rectangle(cells_per_thickness=1, gamma_g=2.5e-3, tau=0.2):
@@ -123,3 +128,69 @@ def test_modal_rates_against_the_exact_linearized_rectangle(tau):
         assert r.leak < 1e-6
         assert r.rate == pytest.approx(reference, rel=0.05)
         assert r.rate < reference  # from below, as the convergence study shows
+
+
+def onset_run(tmp_path, onset_spectrum):
+    """A small rectangle seeded by the band imperfection, stopped at the onset (0.1 h)."""
+
+    grid = rectangle_grid(0.6, 0.3, 0.05, 1)
+    setup = GrowthSetup(
+        grid,
+        Material(1.0, 100.0),
+        GrowthLaw(2.5e-3),
+        [BandImperfection()],
+        rectangle_conditions(),
+        0.05,
+    )
+    settings = RunSettings(
+        1.0,
+        stop_fold_amplitude=0.1,
+        onset_spectrum=onset_spectrum,
+        progress=False,
+        parallel=False,
+    )
+    return setup, run_growth(setup, settings, tmp_path)
+
+
+def test_a_run_keeps_the_fastest_growing_wavelength_at_onset(tmp_path):
+    # run.onset_spectrum: the spectrum at the first accepted state past 0.1 h, against a
+    # direct modal_growth_rates call at that state (rebuilt from fields.h5, which holds it:
+    # the run stops there)
+
+    setup, result = onset_run(tmp_path / "on", True)
+    onset = result.onset_spectrum
+    assert result.stop_reason.startswith("fold amplitude")
+    assert onset["onset_spectrum_tau"] == result.tau_final >= result.tau_onset > 0
+    stored = RunFields.read(tmp_path / "on")
+    k = stored.index(result.tau_final)
+    assert stored.times[k] == result.tau_final
+    model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
+    pde = StressDrivenGrowth(model, setup.conditions)
+    pde.u = pde.op.free_vector(stored.positions(k))
+    pde.equilibrate(stored.field(k, "G_r"), stored.field(k, "G_t"))
+    direct = modal_growth_rates(pde, result.tau_final, range(1, 7))  # n up to L/(2h)
+    rows = onset["rows"]
+    assert rows["tau"] == [result.tau_final] * 6
+    assert rows["wavelength"] == pytest.approx([1.2 / r.n for r in direct], rel=1e-12)
+    # the same state to Newton's tolerance: rates to far better than their grid error
+    assert rows["rate"] == pytest.approx([r.rate for r in direct], rel=1e-5)
+    fastest = max(direct, key=lambda r: r.rate)
+    assert onset["onset_fastest_growing_wavelength"] == pytest.approx(1.2 / fastest.n)
+    assert onset["onset_fastest_growing_rate"] == pytest.approx(fastest.rate, rel=1e-5)
+    # the folded state couples the Fourier modes a little; the leak says how much
+    assert rows["leak"] == pytest.approx([r.leak for r in direct], rel=1e-3)
+    assert onset["onset_spectrum_leak"] == max(rows["leak"]) > 1e-3
+    # kept by the checkpoint: a resumed run does not lose it (nor compute it again)
+    checkpoint = Checkpoint.load(tmp_path / "on")
+    history, restored = History(0.05), OnsetSpectrum(True, None, 0.1, 0.05)
+    restore(checkpoint, pde, pde.initial_state(), history, Stability(0), restored)
+    assert restored.rows == rows
+    assert not any(key.startswith("onset") for key in history.rows)
+    # off by default: nothing computed, the run the same step for step
+    _, plain = onset_run(tmp_path / "off", False)
+    assert plain.onset_spectrum == {
+        **dict.fromkeys(OnsetSpectrum.SUMMARY_KEYS),
+        "rows": {key: [] for key in OnsetSpectrum.KEYS},
+    }
+    assert plain.history["tau"] == result.history["tau"]
+    assert plain.history["fold_amplitude"] == result.history["fold_amplitude"]

@@ -436,6 +436,25 @@ def test_core_growth_effect_with_elastic_core(effect):
     assert "elastic" in str(err.value)
 
 
+@pytest.mark.parametrize(
+    ("setting", "named"),
+    [
+        ('[growth]\ncore = "elastic"', 'growth.core = "elastic"'),
+        ('[solver]\nstepper = "runge-kutta"', "solver.stepper = 'runge-kutta'"),
+    ],
+)
+def test_onset_spectrum_needs_a_stress_core_and_the_implicit_stepper(setting, named):
+    text = MINIMAL.replace("tau_end = 0.035", "tau_end = 0.035\nonset_spectrum = true")
+    assert loads_scene(text).run.onset_spectrum is True
+    assert loads_scene(MINIMAL).run.onset_spectrum is False  # off unless a scene names it
+    section, line = setting.split("\n")
+    text = text.replace(section, f"{section}\n{line}") if section in text else text + setting
+    with pytest.raises(SceneError) as err:
+        loads_scene(text)
+    assert "run.onset_spectrum = true" in str(err.value)
+    assert named in str(err.value)
+
+
 def test_cortex_pattern_fits_elastic_core():
     text = MINIMAL.replace("gamma_g = 2.5e-3", 'gamma_g = 2.5e-3\ncore = "elastic"')
     scene = loads_scene(text + '\n[[effects]]\ntype = "cortex_growth_pattern"\n')

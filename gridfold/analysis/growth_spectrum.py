@@ -271,3 +271,71 @@ def modal_growth_rates(pde: StressDrivenGrowth, tau: float, modes) -> list[Modal
     finally:
         jac.restore()
     return out
+
+
+def rectangle_mode_numbers(grid, cortex_thickness: float) -> range:
+    """The rectangle's Fourier modes n = 1 .. L/(2h): wavelengths 2L/n down to 4h (shorter
+    ones are not resolved by the fold and grow slower)."""
+    length = float(np.ptp(grid.node_positions[:, 0]))
+    return range(1, max(2, int(length / (2 * cortex_thickness) + 1e-9)) + 1)
+
+
+@dataclass
+class RateSpectrum:
+    """Growth rates per unit tau of the modes of log G at one state.
+
+    Attributes
+    ----------
+    tau : float
+        The state's tau.
+    rates : numpy.ndarray
+        One rate per mode.
+    wavelengths : numpy.ndarray
+        The modes' wavelengths (NaN for a mode that does not move the surface).
+    leaks : numpy.ndarray or None
+        On the rectangle each mode's :attr:`ModalRate.leak` (0 up to round-off on a flat
+        state; a folded state couples the Fourier modes); None for the modes of the whole J,
+        which are exact eigenvectors.
+    """
+
+    tau: float
+    rates: np.ndarray
+    wavelengths: np.ndarray
+    leaks: np.ndarray | None
+
+    @property
+    def fastest(self) -> int:
+        """Index of the fastest-growing mode."""
+        return int(np.argmax(self.rates))
+
+    @property
+    def fastest_rate(self) -> float:
+        return float(self.rates[self.fastest])
+
+    @property
+    def fastest_wavelength(self) -> float | None:
+        wavelength = float(self.wavelengths[self.fastest])
+        return None if np.isnan(wavelength) else wavelength
+
+
+def rate_spectrum(
+    pde: StressDrivenGrowth, tau: float, cortex_thickness: float, count: int = 6
+) -> RateSpectrum:
+    """The growth-rate spectrum at the current equilibrium of ``pde`` (stress-dependent core).
+
+    On the rectangle the rate of every Fourier mode of :func:`rectangle_mode_numbers`
+    (:func:`modal_growth_rates`, wavelength 2L/n); on a curved grid the ``count``
+    fastest-growing modes of the whole J (:func:`growth_spectrum`) with their fitted
+    wavelengths. The operator's growth and ``pde.u`` are left as they were.
+    """
+    if pde.grid.mapping.is_flat:
+        numbers = rectangle_mode_numbers(pde.grid, cortex_thickness)
+        modal = modal_growth_rates(pde, tau, numbers)
+        rates = np.array([r.rate for r in modal])
+        wavelengths = np.array([2 * np.pi / r.wavenumber for r in modal])
+        leaks = np.array([r.leak for r in modal])
+        return RateSpectrum(float(tau), rates, wavelengths, leaks)
+    modes = growth_spectrum(pde, tau, count)
+    rates = np.array([m.rate for m in modes])
+    wavelengths = np.array([np.nan if m.wavelength is None else m.wavelength for m in modes])
+    return RateSpectrum(float(tau), rates, wavelengths, None)

@@ -252,6 +252,10 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "predicted_wavelength_over_thickness": prediction["wavelength_over_thickness"],
         "tau_bifurcation": result.tau_bifurcation,
         "bifurcation_wavelength": result.bifurcation_wavelength,
+        **{k: v for k, v in result.onset_spectrum.items() if k != "rows"},
+        "onset_fastest_growing_wavelength_over_thickness": None
+        if result.onset_spectrum.get("onset_fastest_growing_wavelength") is None
+        else result.onset_spectrum["onset_fastest_growing_wavelength"] / h,
         "n_folds": folds.n_folds,
         "folds_per_radian": None if setup.grid.mapping.is_flat else folds.n_folds / (2 * np.pi),
         "dominant_mode": folds.dominant_mode,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.bifurcation import spectrum
-from ..analysis.growth_spectrum import equilibrium_at, growth_spectrum, modal_growth_rates
+from ..analysis.growth_spectrum import equilibrium_at, rate_spectrum
 from ..growth import GrowthModel, StressDrivenGrowth
 from ..scene.build import build_setup
 
@@ -28,19 +28,16 @@ def spectrum_rows(scene, taus, count: int = 6) -> list[dict]:
     rows = []
     for tau in taus:
         equilibrium_at(pde, tau)
-        if model.growing.any() and setup.grid.mapping.is_flat:
-            # the rectangle: every Fourier mode n = 1 .. 2L/(4h) (wavelengths >= 4h)
-            length = float(np.ptp(setup.grid.node_positions[:, 0]))
-            numbers = range(1, max(2, int(length / (2 * h) + 1e-9)) + 1)
-            rates = modal_growth_rates(pde, tau, numbers)
-            modes = [(r.rate, 2 * np.pi / r.wavenumber) for r in rates]
-            kind = "growth_rate"
-        elif model.growing.any():
-            modes = [(m.rate, m.wavelength) for m in growth_spectrum(pde, tau, count)]
+        if model.growing.any():
+            found = rate_spectrum(pde, tau, h, count)
+            modes = [
+                (rate, None if np.isnan(wl) else wl)
+                for rate, wl in zip(found.rates, found.wavelengths, strict=True)
+            ]
             kind = "growth_rate"
         else:
-            found = spectrum(pde.op, pde.u, count).modes
-            modes = [(m.eigenvalue, m.wavelength) for m in found]
+            eigen = spectrum(pde.op, pde.u, count).modes
+            modes = [(m.eigenvalue, m.wavelength) for m in eigen]
             kind = "tangent_eigenvalue"
         for rank, (value, wavelength) in enumerate(modes):
             rows.append(

@@ -340,6 +340,13 @@ class Run:
     stability_every: int = key(
         "smallest stiffness eigenvalue at frozen growth every this many steps (0: never)", 0, ge=0
     )
+    onset_spectrum: bool = key(
+        "growth-rate spectrum of the stress-dependent core (eq 10) at the first state past "
+        "the onset (fold amplitude 0.1 h); summary.json keeps its fastest-growing wavelength "
+        "(docs/stability.md). Costs about 2 x core cell rows x L/(2h) equilibrium corrections "
+        "on the rectangle",
+        False,
+    )
 
 
 @dataclass(frozen=True)

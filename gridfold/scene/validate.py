@@ -383,6 +383,30 @@ def _fit(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
         run["snapshots"] = tuple(sorted(set(run["snapshots"])))
 
     elastic = out["growth"]["core"] == "elastic"
+    if check.ok("run.onset_spectrum", "growth.core") and run["onset_spectrum"] and elastic:
+        check.report(
+            check.fail(
+                "run.onset_spectrum",
+                True,
+                "the growth-rate spectrum of eq 10 needs the stress-dependent core, but "
+                'growth.core = "elastic"',
+                'false, or growth.core = "stress" (for an elastic core: run.stability_every)',
+            )
+        )
+    if (
+        check.ok("run.onset_spectrum", "solver.stepper")
+        and run["onset_spectrum"]
+        and solver["stepper"] != "implicit-growth"
+    ):
+        check.report(
+            check.fail(
+                "run.onset_spectrum",
+                True,
+                "the spectrum is computed at an accepted step of the implicit stepper, but "
+                f"solver.stepper = {solver['stepper']!r}",
+                'false, or solver.stepper = "implicit-growth"',
+            )
+        )
     for effect in out["effects"]:
         i = effect.pop("index")
         cls = EFFECTS[effect["type"]]

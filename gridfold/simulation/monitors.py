@@ -10,6 +10,7 @@ from tqdm.auto import tqdm
 
 from ..analysis import fold_amplitude
 from ..analysis.bifurcation import BracketState, FrozenGrowthPath, locate_bifurcation
+from ..analysis.growth_spectrum import rate_spectrum
 from ..analysis.onset import first_passage
 from ..analysis.stability import mode_wavelength, smallest_eigenpair, zero_crossing
 from ..growth import StepRecord, StressDrivenGrowth
@@ -137,6 +138,64 @@ class Stability:
         return tau, None if np.isnan(wavelength) else wavelength
 
 
+class OnsetSpectrum:
+    """At the first accepted state whose fold amplitude reaches the onset threshold (in
+    cortex thicknesses, read from ``history``, which must run before it): the growth-rate
+    spectrum of the stress-dependent core there
+    (:func:`~gridfold.analysis.growth_spectrum.rate_spectrum`), once per run; nothing
+    unless ``enabled``.
+
+    The spectrum linearizes the run's own state (folded to the threshold), leaves it as it
+    was, and costs about 2 x (core cell rows) x (modes) equilibrium corrections on the
+    rectangle.
+    """
+
+    KEYS = ("tau", "rate", "wavelength", "leak")
+    SUMMARY_KEYS = (
+        "onset_spectrum_tau",
+        "onset_fastest_growing_rate",
+        "onset_fastest_growing_wavelength",
+        "onset_spectrum_leak",
+    )
+
+    def __init__(self, enabled: bool, history: History, threshold: float, cortex_thickness: float):
+        self.enabled = bool(enabled)
+        self.history = history
+        self.threshold = float(threshold)
+        self.cortex_thickness = float(cortex_thickness)
+        self.rows = {k: [] for k in self.KEYS}
+
+    def __call__(self, pde: StressDrivenGrowth, record: StepRecord):
+        if not self.enabled or self.rows["tau"]:
+            return None
+        amplitudes = self.history.rows["fold_amplitude"]
+        if not amplitudes or amplitudes[-1] < self.threshold:
+            return None
+        found = rate_spectrum(pde, record.tau, self.cortex_thickness)
+        leaks = np.full(found.rates.size, np.nan) if found.leaks is None else found.leaks
+        for row in zip(found.rates, found.wavelengths, leaks, strict=True):
+            for key, value in zip(self.KEYS, (record.tau, *row), strict=True):
+                self.rows[key].append(float(value))
+        return None
+
+    def summary(self) -> dict:
+        """``onset_spectrum_tau`` (the state linearized), ``onset_fastest_growing_rate`` (per
+        unit tau), ``onset_fastest_growing_wavelength`` and ``onset_spectrum_leak`` (the
+        largest leak of a Fourier mode on the rectangle, None elsewhere); None each when not
+        computed (not enabled, or the run never reached the threshold)."""
+        if not self.rows["tau"]:
+            return dict.fromkeys(self.SUMMARY_KEYS)
+        rates = np.array(self.rows["rate"])
+        k = int(np.argmax(rates))
+        wavelength, leaks = self.rows["wavelength"][k], np.array(self.rows["leak"])
+        return {
+            "onset_spectrum_tau": self.rows["tau"][0],
+            "onset_fastest_growing_rate": float(rates[k]),
+            "onset_fastest_growing_wavelength": None if np.isnan(wavelength) else wavelength,
+            "onset_spectrum_leak": None if np.isnan(leaks).all() else float(np.nanmax(leaks)),
+        }
+
+
 class ContactStatistics:
     """Self-contact at every accepted step: the most active barrier pairs and the smallest
     gap of a pair in contact (closer than the barrier's dhat) over the run, in cortex
@@ -187,9 +246,11 @@ class Checkpointer:
         offsets: dict | None = None,
         stability: Stability | None = None,
         identity: dict | None = None,
+        onset: OnsetSpectrum | None = None,
     ):
         self.identity = identity or {}
         self.stability = stability
+        self.onset = onset
         self.folder = folder
         self.offsets = offsets or {}
         self.solver = solver
@@ -239,6 +300,10 @@ class Checkpointer:
             if self.stability is not None:
                 self.snapshot.history.update(
                     {f"stability_{k}": list(v) for k, v in self.stability.rows.items()}
+                )
+            if self.onset is not None:
+                self.snapshot.history.update(
+                    {f"onset_spectrum_{k}": list(v) for k, v in self.onset.rows.items()}
                 )
             self.snapshot.save(self.folder)
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..growth import StressDrivenGrowth
 from ..io.checkpoint import Checkpoint
-from .monitors import History, Stability
+from .monitors import History, OnsetSpectrum, Stability
 
 
 def initial_checkpoint(
@@ -36,6 +36,7 @@ def restore(
     state,
     history: History,
     stability: Stability,
+    onset: OnsetSpectrum | None = None,
 ) -> None:
     """Put the state of ``checkpoint`` into the PDE, the growth field ``state`` and the
     monitors (their rows and their count of accepted steps)."""
@@ -43,8 +44,9 @@ def restore(
     state.data[...] = growth.T.reshape(state.data.shape)
     eq.op.set_growth(growth[:, 0], growth[:, 1])
     eq.u, eq.velocity = checkpoint.positions.copy(), checkpoint.velocity.copy()
+    monitor_prefixes = ("stability_", "onset_spectrum_")
     history.rows = {
-        k: list(v) for k, v in checkpoint.history.items() if not k.startswith("stability_")
+        k: list(v) for k, v in checkpoint.history.items() if not k.startswith(monitor_prefixes)
     }
     stability.rows = {
         k[len("stability_") :]: list(v)
@@ -52,6 +54,12 @@ def restore(
         if k.startswith("stability_")
     } or stability.rows
     stability.accepted = int(checkpoint.counters.get("steps", 0))
+    if onset is not None:
+        onset.rows = {
+            k[len("onset_spectrum_") :]: list(v)
+            for k, v in checkpoint.history.items()
+            if k.startswith("onset_spectrum_")
+        } or onset.rows
 
 
 def snapshot_due(snapshots, stored, tau: float) -> bool:

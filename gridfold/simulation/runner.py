@@ -32,7 +32,15 @@ from ..mechanics import Dirichlet, Material, NewtonSolver
 from ..mechanics.contact import ContactParameters, SurfaceContact
 from ..mechanics.newton import ConvergenceError
 from .interrupts import sigterm_as_interrupt
-from .monitors import Budget, Checkpointer, ContactStatistics, History, Progress, Stability
+from .monitors import (
+    Budget,
+    Checkpointer,
+    ContactStatistics,
+    History,
+    OnsetSpectrum,
+    Progress,
+    Stability,
+)
 from .resume import finished_at_start, initial_checkpoint, restore, snapshot_due
 
 
@@ -111,6 +119,11 @@ class RunSettings:
     stability_every : int
         Accepted steps between evaluations of the smallest tangent eigenvalue at frozen
         growth (the bifurcation estimate); 0: never (each costs about one factorisation).
+    onset_spectrum : bool
+        At the first accepted state past the onset (fold amplitude ``onset_threshold`` of
+        :func:`run_growth`), the growth-rate spectrum of the stress-dependent core
+        (:class:`~gridfold.simulation.monitors.OnsetSpectrum`); its fastest-growing mode is
+        in :attr:`RunResult.onset_spectrum`. Implicit stepper only.
     viscosity : float
         Viscous regularisation of the implicit steps (0: none; see
         :class:`~gridfold.growth.implicit.ImplicitGrowthStep`), in tau per cortex thickness.
@@ -148,6 +161,7 @@ class RunSettings:
     dt_min: float = 1e-6
     checkpoint_every: int = 10
     stability_every: int = 0
+    onset_spectrum: bool = False
     viscosity: float = 0.0
     snap: str = "minimize"
     snap_below: float = 1e-4
@@ -187,6 +201,12 @@ class RunSettings:
             raise ValueError(msg)
         if not self.tau_end > 0:
             msg = f"tau_end must be > 0, got {self.tau_end!r}"
+            raise ValueError(msg)
+        if self.onset_spectrum and self.stepper not in RESUMABLE_STEPPERS:
+            msg = (
+                f"onset_spectrum needs a stepper in {RESUMABLE_STEPPERS} (its monitors see "
+                f"each accepted state), got {self.stepper!r}"
+            )
             raise ValueError(msg)
         if self.snap not in SNAP_MODES:
             msg = f"snap must be one of {SNAP_MODES}, got {self.snap!r}"
@@ -234,6 +254,9 @@ class RunResult:
     tau_bifurcation: float | None = None
     bifurcation_wavelength: float | None = None
     stability: dict = field(default_factory=dict)
+    onset_spectrum: dict = field(default_factory=dict)
+    """The fastest-growing mode at onset (``OnsetSpectrum.summary``) and ``rows``: one per
+    mode (tau, rate, wavelength, leak); None values and no rows when not computed."""
     contact: dict = field(default_factory=dict)
     positions: np.ndarray | None = field(default=None, repr=False)
 
@@ -315,6 +338,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
     identity, settings_record = checkpoint_records(setup, settings, scene_hash)
     history = History(setup.cortex_thickness, settings.stop_fold_amplitude)
     stability = Stability(settings.stability_every)
+    onset = OnsetSpectrum(settings.onset_spectrum, history, onset_threshold, setup.cortex_thickness)
     state = eq.initial_state()
     tau_start, offsets, dt = 0.0, {}, settings.dt_initial
     checkpoint = None
@@ -325,7 +349,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             checkpoint = None
     if checkpoint is not None:
         tau_start, offsets, dt = checkpoint.tau, checkpoint.counters, checkpoint.dt
-        restore(checkpoint, eq, state, history, stability)
+        restore(checkpoint, eq, state, history, stability, onset)
         writer = SnapshotWriter.resume(out_dir / "fields.h5", setup.grid, tau_start)
     else:
         writer = SnapshotWriter(out_dir / "fields.h5", setup.grid)
@@ -370,8 +394,9 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
             offsets,
             stability,
             identity,
+            onset,
         )
-        solver.monitors = [history, stability, contact, keeper, budget, progress]
+        solver.monitors = [history, stability, onset, contact, keeper, budget, progress]
     else:
         if resume:
             raise ValueError("resume is supported for the implicit-growth stepper only")
@@ -456,6 +481,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         tau_bifurcation=tau_bifurcation,
         bifurcation_wavelength=bifurcation_wavelength,
         stability={k: list(v) for k, v in stability.rows.items()},
+        onset_spectrum={**onset.summary(), "rows": {k: list(v) for k, v in onset.rows.items()}},
         contact=contact.summary(),
         positions=eq.positions(),
     )
