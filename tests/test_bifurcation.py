@@ -148,3 +148,7 @@ def test_a_run_reports_the_refined_crossing(tmp_path):
     result = run_growth(setup, settings, tmp_path)
     assert result.tau_bifurcation == pytest.approx(reference.tau, rel=2e-4)
     assert result.bifurcation_wavelength == pytest.approx(reference.wavelength, rel=1e-6)
+    # the first few critical wavenumbers, the null vector's first
+    # (the run's monitor keeps 6 modes, the reference path 3)
+    assert len(result.bifurcation_wavenumbers) == 6
+    assert result.bifurcation_wavenumbers[:3] == pytest.approx(reference.wavenumbers(), rel=1e-6)

@@ -252,6 +252,7 @@ def summarize(scene, setup: GrowthSetup, result: RunResult) -> dict:
         "predicted_wavelength_over_thickness": prediction["wavelength_over_thickness"],
         "tau_bifurcation": result.tau_bifurcation,
         "bifurcation_wavelength": result.bifurcation_wavelength,
+        "bifurcation_wavenumbers": result.bifurcation_wavenumbers,
         **{k: v for k, v in result.onset_spectrum.items() if k != "rows"},
         "onset_fastest_growing_wavelength_over_thickness": None
         if result.onset_spectrum.get("onset_fastest_growing_wavelength") is None

@@ -137,6 +137,13 @@ class Stability:
         wavelength = self.rows["mode_wavelength"][k]
         return tau, None if np.isnan(wavelength) else wavelength
 
+    def wavenumbers(self) -> list[float | None]:
+        """The fitted wavenumbers of the modes nearest zero at the refined crossing, in the
+        order of their eigenvalues (the null vector first); empty if it was not located."""
+        if self.refined is None:
+            return []
+        return [None if k is None else float(k) for k in self.refined.wavenumbers()]
+
 
 class OnsetSpectrum:
     """At the first accepted state whose fold amplitude reaches the onset threshold (in

@@ -253,6 +253,8 @@ class RunResult:
     dofs: int = 0
     tau_bifurcation: float | None = None
     bifurcation_wavelength: float | None = None
+    bifurcation_wavenumbers: list = field(default_factory=list)
+    """Wavenumbers of the modes nearest zero at the refined crossing, critical first."""
     stability: dict = field(default_factory=dict)
     onset_spectrum: dict = field(default_factory=dict)
     """The fastest-growing mode at onset (``OnsetSpectrum.summary``) and ``rows``: one per
@@ -480,6 +482,7 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         dofs=eq.op.n_free,
         tau_bifurcation=tau_bifurcation,
         bifurcation_wavelength=bifurcation_wavelength,
+        bifurcation_wavenumbers=stability.wavenumbers(),
         stability={k: list(v) for k, v in stability.rows.items()},
         onset_spectrum={**onset.summary(), "rows": {k: list(v) for k, v in onset.rows.items()}},
         contact=contact.summary(),
