@@ -11,12 +11,13 @@ from gridfold.linearized import film_substrate as fs
 from gridfold.mechanics import Material, rectangle_conditions
 
 
-def film_on_substrate(beta, cells_per_thickness, periods, aspect_ratio=1.0, grading=1.1):
-    """A cortex of unit thickness on an elastic core 2 lambda deep, L = periods * lambda,
-    lambda the exact critical wavelength (so the side conditions admit it, n = 2 periods)."""
+def film_on_substrate(beta, cells_per_thickness, periods, aspect_ratio=1.0, grading=1.1, depth=2.0):
+    """A cortex of unit thickness on an elastic core ``depth`` lambda deep, L = periods *
+    lambda, lambda the exact critical wavelength (so the side conditions admit it,
+    n = 2 periods)."""
     wavelength = fs.wrinkling(beta).wavelength
     grid = rectangle_grid(
-        periods * wavelength, 2 * wavelength, 1.0, cells_per_thickness, grading, aspect_ratio
+        periods * wavelength, depth * wavelength, 1.0, cells_per_thickness, grading, aspect_ratio
     )
     # kappa/mu = 1e4: incompressible as in the theory to O(1e-4); F-bar does not lock
     model = GrowthModel(grid, Material(beta, 1e4), GrowthLaw(1.0, core="elastic"))
@@ -103,15 +104,19 @@ def test_locate_bifurcation_refines_the_crossing():
 
 
 @pytest.mark.slow
-# beta = 1000 (L = 8 lambda, ~47 000 cells) is not here: it did not finish within 18 min on
-# this machine (docs/stability.md); CI must stay under 20 min
-@pytest.mark.parametrize(("beta", "periods"), [(10.0, 10.0), (100.0, 8.0)])
-def test_film_on_substrate_wrinkles_as_the_exact_theory(beta, periods):
-    # three cells across the cortex, square cells, core 2 lambda deep graded by 1.25: at
-    # beta = 10 the crossing is 2.4 %, 1.0 %, 0.55 %, 0.22 % below the theory for 2, 3, 4, 6
-    # cells (second order); lambda is the admissible 2L/n nearest the theory
+# beta = 1000 on a core 1 lambda deep (27 000 cells) takes 250 CPU s; the mode decays as
+# exp(-2 pi y/lambda), so the depth moves the crossing by 3e-4 (1.7 % below the theory on a
+# core 2 lambda deep: 44 000 cells, 600 CPU s; docs/stability.md)
+@pytest.mark.parametrize(
+    ("beta", "periods", "depth"), [(10.0, 10.0, 2.0), (100.0, 8.0, 2.0), (1000.0, 8.0, 1.0)]
+)
+def test_film_on_substrate_wrinkles_as_the_exact_theory(beta, periods, depth):
+    # three cells across the cortex, square cells, core graded by 1.25: at beta = 10 the
+    # crossing is 2.4 %, 1.0 %, 0.55 %, 0.22 % below the theory for 2, 3, 4, 6 cells (second
+    # order); 1.5 % at beta = 100 and 1.7 % at 1000 (3 cells); lambda is the admissible 2L/n
+    # nearest the theory
     exact = fs.wrinkling(beta)
-    pde = film_on_substrate(beta, 3, periods, grading=1.25)
+    pde = film_on_substrate(beta, 3, periods, grading=1.25, depth=depth)
     states, _ = bf.scan_stability(pde, [0.9 * (exact.growth - 1), 1.1 * (exact.growth - 1)])
     result = bf.locate_bifurcation(bf.FrozenGrowthPath(pde, *states, count=6))
     strain = 1 - 1 / (1 + result.tau)  # the film's elastic stretch is 1/G_t = 1/(1 + tau)
