@@ -194,3 +194,15 @@ def test_a_run_keeps_the_fastest_growing_wavelength_at_onset(tmp_path):
     }
     assert plain.history["tau"] == result.history["tau"]
     assert plain.history["fold_amplitude"] == result.history["fold_amplitude"]
+
+
+def test_onset_spectrum_without_a_growing_core_is_refused_before_the_run(tmp_path):
+    grid = rectangle_grid(0.6, 0.3, 0.05, 1)
+    setup = GrowthSetup(
+        grid, Material(), GrowthLaw(1.0, core="elastic"), [], rectangle_conditions(), 0.05
+    )
+    settings = RunSettings(0.1, onset_spectrum=True, progress=False)
+    with pytest.raises(ValueError, match=r"onset_spectrum.*core = 'elastic'"):
+        run_growth(setup, settings, tmp_path)
+    with pytest.raises(ValueError, match="onset_spectrum needs a stepper"):
+        RunSettings(0.1, onset_spectrum=True, stepper="runge-kutta")

@@ -326,6 +326,12 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
     out_dir.mkdir(parents=True, exist_ok=True)
     start, cpu_start = time.perf_counter(), time.process_time()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
+    if settings.onset_spectrum and not model.growing.any():
+        msg = (
+            "onset_spectrum is the growth-rate spectrum of the stress-dependent core, but no "
+            f"cell grows by stress (growth law core = {setup.law.core!r})"
+        )
+        raise ValueError(msg)
     newton = NewtonSolver(
         residual_tol=settings.newton_tol,
         linear_solver=settings.linear_solver,
