@@ -343,8 +343,8 @@ class Run:
     onset_spectrum: bool = key(
         "growth-rate spectrum of the stress-dependent core (eq 10) at the first state past "
         "the onset (fold amplitude 0.1 h); summary.json keeps its fastest-growing wavelength "
-        "(docs/stability.md). Costs about 2 x core cell rows x L/(2h) equilibrium corrections "
-        "on the rectangle",
+        "(docs/stability.md). Costs 2 x core cell rows x L/(2h) equilibrium corrections on "
+        "the rectangle (27 CPU s on the default scene, twice its run)",
         False,
     )
 
