@@ -16,8 +16,9 @@ amplified mode: the n with the largest ∫_0^τ rate_n dτ' over the sampled sta
 (trapezoids), the mode a flat seed spectrum would have grown most by τ.
 
 Prints a table and writes ``growth_rate_history.png`` and ``growth_rate_history.json`` into
-``--out``. About 4 CPU minutes at the default 3 cells across the cortex (measured in
-docs/stability.md).
+``--out``. 297 CPU s at the default 3 cells across the cortex (the table in
+docs/stability.md); ``--cells 1 --every 0.05`` (29 CPU s) is the quick check the test suite
+runs.
 
     MPLBACKEND=agg python scripts/growth_rate_history.py [--cells 3] [--every 0.02] [--out DIR]
 """
@@ -44,6 +45,15 @@ from gridfold.mechanics import Material, rectangle_conditions
 from gridfold.simulation import GrowthSetup, RunSettings, run_growth
 
 GAMMA_G, H, LENGTH, DEPTH, BULK = 2.5e-3, 0.05, 2.0, 1.0, 100.0
+
+
+def over_h(length: float | None) -> float | None:
+    return None if length is None else length / H
+
+
+def fmt(value, spec: str) -> str:
+    """``value`` formatted, "-" for None or NaN."""
+    return "-" if value is None or not np.isfinite(value) else format(value, spec)
 
 
 def peak_wavelength(wavenumbers: np.ndarray, rates: np.ndarray) -> float:
@@ -157,17 +167,18 @@ def main(argv=None) -> None:
         "tau_onset": result.tau_onset,
         "tau_final": result.tau_final,
         "stop_reason": result.stop_reason,
-        "final_wavelength_over_h": measure_folds(grid, result.positions, H).wavelength_spacing / H,
+        "final_wavelength_over_h": over_h(
+            measure_folds(grid, result.positions, H).wavelength_spacing
+        ),
         "onset_spectrum_tau": onset["onset_spectrum_tau"],
-        "onset_fastest_growing_wavelength_over_h": onset["onset_fastest_growing_wavelength"] / H,
+        "onset_fastest_growing_wavelength_over_h": over_h(
+            onset["onset_fastest_growing_wavelength"]
+        ),
         "onset_spectrum_leak": onset["onset_spectrum_leak"],
         "cpu_run_s": cpu_run,
         "cpu_total_s": cpu_total,
     }
     write_json_atomic(out / "growth_rate_history.json", {"summary": summary, "rows": rows})
-
-    def fmt(value, spec):
-        return "-" if value is None or not np.isfinite(value) else format(value, spec)
 
     print(
         "| τ | fold amplitude / h | fastest n | its rate | λ_fast/h (2L/n) | λ_fast/h (peak) "
@@ -189,11 +200,12 @@ def main(argv=None) -> None:
             f"| {r['max_leak']:.1e} |"
         )
     print(
-        f"onset (0.1 h) at τ = {summary['tau_onset']:.4f}; the run's spectrum at the first "
-        f"state past it (τ = {summary['onset_spectrum_tau']:.4f}): λ_fast/h = "
-        f"{summary['onset_fastest_growing_wavelength_over_h']:.2f} (leak "
-        f"{summary['onset_spectrum_leak']:.1e}); run stopped at τ = {summary['tau_final']:.4f} "
-        f"({summary['stop_reason']}), λ/h = {summary['final_wavelength_over_h']:.2f}"
+        f"onset (0.1 h) at τ = {fmt(summary['tau_onset'], '.4f')}; the run's spectrum at the "
+        f"first state past it (τ = {fmt(summary['onset_spectrum_tau'], '.4f')}): λ_fast/h = "
+        f"{fmt(summary['onset_fastest_growing_wavelength_over_h'], '.2f')} (leak "
+        f"{fmt(summary['onset_spectrum_leak'], '.1e')}); run stopped at τ = "
+        f"{summary['tau_final']:.4f} ({summary['stop_reason']}), λ/h = "
+        f"{fmt(summary['final_wavelength_over_h'], '.2f')}"
     )
     print(f"CPU: run {cpu_run:.0f} s, total {cpu_total:.0f} s")
 
@@ -232,7 +244,8 @@ def main(argv=None) -> None:
         "v:",
         label="most amplified (∫ rate dτ)",
     )
-    right.axvline(summary["tau_onset"], color="0.5", ls=":", label="onset (0.1 h)")
+    if summary["tau_onset"] is not None:
+        right.axvline(summary["tau_onset"], color="0.5", ls=":", label="onset (0.1 h)")
     right.set_xlabel("τ")
     right.set_ylabel("λ/h")
     right.legend(fontsize=8)

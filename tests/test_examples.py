@@ -14,6 +14,7 @@ ROOT = Path(__file__).parents[1]
 SCRIPTS = {
     "reproduce_rectangle.py": ["--quick", "--runs", "runs", "--docs", "docs"],
     "reproduce_curved.py": ["--quick", "--runs", "runs", "--docs", "docs"],
+    "growth_rate_history.py": ["--cells", "1", "--every", "0.05", "--out", "out"],  # 29 CPU s
 }
 
 
