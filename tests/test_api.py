@@ -9,6 +9,7 @@ import pde
 import pytest
 
 import gridfold
+import gridfold.plots
 from gridfold.analysis import fold_amplitude
 from gridfold.grids import CORTEX
 from gridfold.io.fields import FIELD_LABELS, RunFields
@@ -43,6 +44,22 @@ def test_import_is_light_and_exports_the_api():
     assert result.stdout.strip() == "[] True True"
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         _ = gridfold.nonsense
+
+
+def test_matplotlib_is_imported_when_a_figure_is_drawn():
+    """The command line and the run API import matplotlib only when a figure is drawn
+    (``gridfold.plots`` loads its modules on first use); an unknown name is an error."""
+    code = (
+        "import sys, gridfold.cli, gridfold.runs.api, gridfold.plots as plots; "
+        "before = 'matplotlib' in sys.modules; "
+        "plots.plot_panels; "
+        "print(before, 'matplotlib' in sys.modules)"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "False True"
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        _ = gridfold.plots.nonsense
 
 
 def test_overrides_as_a_mapping_or_as_set_strings_agree():

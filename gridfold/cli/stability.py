@@ -7,9 +7,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .. import plots
 from ..io.atomic import write_json_atomic
 from ..io.writable import output_folder_problem
-from ..plots.stability import plot_spectrum_rows
 from ..runs.stability import spectrum_rows
 from ..scene import SceneError, load_scene
 from .common import fail
@@ -31,7 +31,7 @@ def stability_command(args: argparse.Namespace) -> int:
     except SceneError as err:  # a grid too large, a linear solver not installed
         return fail(str(err))
     write_json_atomic(out / "stability.json", {"scene": args.scene, "rows": rows})
-    plot_spectrum_rows(rows, out / "stability.png")
+    plots.plot_spectrum_rows(rows, out / "stability.png")
     for r in rows:
         wl = "-" if r["wavelength_over_h"] is None else f"{r['wavelength_over_h']:.4g}"
         print(f"tau {r['tau']:<8g} mode {r['rank']}  {r['kind']} {r['value']:.6g}  lambda/h {wl}")

@@ -6,14 +6,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..plots.theory import plot_wavelength_curves
+from .. import plots
 from ..theory import predict
 from .common import fail
 
 
 def theory_command(args: argparse.Namespace) -> int:
     if args.plot:
-        plot_wavelength_curves(args.plot)
+        plots.plot_wavelength_curves(args.plot)
         print(f"wrote {args.plot}")
         if args.gamma_g is None:
             return 0

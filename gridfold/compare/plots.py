@@ -1,12 +1,14 @@
-"""The overlay plot of a comparison."""
+"""The overlay plot of a comparison.
+
+matplotlib is imported when the plot is drawn, not with the package (``gridfold run`` loads
+this package with the command line and draws no overlay).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-from matplotlib.collections import PolyCollection
-from matplotlib.figure import Figure
 
 from ..io.atomic import write_figure_atomic
 from .rows import Comparison
@@ -18,6 +20,9 @@ def plot_overlay(comparison: Comparison, path: str | Path) -> Path:
 
     Returns the path written.
     """
+    from matplotlib.collections import PolyCollection
+    from matplotlib.figure import Figure
+
     s = comparison.surface
     h = s["h"]
     has_field = s["u_reference"] is not None

@@ -41,6 +41,15 @@ STRESS_CMAP = "RdBu_r"
 _PANEL_WIDTH_IN = 3.0
 _DPI = 150
 
+# The fixed layout of :func:`plot_panels` (inches): margins around the row of panels, the gap
+# between panels, and below each panel the offset and size of its colour bar. They leave room
+# for the tick labels and axis labels at the font sizes set in :func:`_build`, so no layout
+# engine has to measure the text (constrained layout did, at about half the cost of a figure).
+_LEFT_IN, _RIGHT_IN, _GAP_IN = 0.62, 0.12, 0.3
+_TOP_IN, _BOTTOM_IN = 0.5, 0.95
+_BAR_OFFSET_IN = 0.4  # from the panel's lower edge to the colour bar's upper edge
+_BAR_SHRINK, _BAR_ASPECT = 0.9, 22.0
+
 
 @dataclass
 class _Panels:
@@ -129,6 +138,26 @@ def _auto_figsize(xlim, ylim, dpi: float) -> tuple[float, float]:
     return 4 * _PANEL_WIDTH_IN + 0.6, height
 
 
+def _fixed_layout(figsize, aspect: float, n: int):
+    """Figure-fraction rectangles ``(panel, colour bar)`` of ``n`` panels of data aspect
+    ``aspect`` (height over width) in a row, with the margins above: each panel as wide as the
+    width allows, narrower if the height does not, centred in what is left."""
+    width, height = figsize
+    w = (width - _LEFT_IN - _RIGHT_IN - (n - 1) * _GAP_IN) / n
+    w = max(min(w, (height - _TOP_IN - _BOTTOM_IN) / aspect), 0.1)
+    x0 = _LEFT_IN + 0.5 * ((width - _LEFT_IN - _RIGHT_IN) - (n * w + (n - 1) * _GAP_IN))
+    y0 = _BOTTOM_IN + 0.5 * ((height - _TOP_IN - _BOTTOM_IN) - w * aspect)
+    bar_w, bar_h = _BAR_SHRINK * w, _BAR_SHRINK * w / _BAR_ASPECT
+    rects = []
+    for k in range(n):
+        x = x0 + k * (w + _GAP_IN)
+        panel = (x / width, y0 / height, w / width, w * aspect / height)
+        bar_y = y0 - _BAR_OFFSET_IN - bar_h
+        bar = ((x + 0.5 * (w - bar_w)) / width, bar_y / height, bar_w / width, bar_h / height)
+        rects.append((panel, bar))
+    return rects
+
+
 def _build(
     fields: RunFields,
     grid: MaterialGrid,
@@ -143,18 +172,25 @@ def _build(
     title: str | None,
     mesh_lines: bool,
     stress_limit: float | None,
+    fixed_layout: bool,
 ) -> _Panels:
     if figsize is None:
         figsize = _auto_figsize(xlim, ylim, dpi)
-    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    fig = Figure(figsize=figsize, dpi=dpi, layout=None if fixed_layout else "constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(PANELS), sharex=True, sharey=True)
+    rects = None
+    if fixed_layout:
+        aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+        rects = _fixed_layout(figsize, aspect, len(PANELS))
     x = fields.positions(k)
     verts = x[fields.connectivity[cells]]
     surface = closed(grid.surface_nodes, grid.periodic)
     interface = closed(interface_nodes(grid), grid.periodic)
     collections, surface_lines, interface_lines = [], [], []
-    for ax, (label, panel_title, bar_label), (lo, hi) in zip(axes, PANELS, limits, strict=True):
+    for column, (ax, (label, panel_title, bar_label), (lo, hi)) in enumerate(
+        zip(axes, PANELS, limits, strict=True)
+    ):
         cmap = STRESS_CMAP if label.startswith("sigma") else GROWTH_CMAP
         coll = PolyCollection(
             verts,
@@ -174,14 +210,26 @@ def _build(
         ax.set_title(panel_title, fontsize=10)
         ax.set_xlabel(r"$\rho$" if grid.axisymmetric else r"$x$")
         ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(6))  # room for the labels of a 3 in panel
         extend = "neither"
         if label.startswith("sigma") and stress_limit is not None:
             values = fields.field(k, label)[cells]
             under, over = bool(values.min() < lo), bool(values.max() > hi)
             extend = "both" if under and over else "min" if under else "max" if over else extend
-        bar = fig.colorbar(
-            coll, ax=ax, location="bottom", shrink=0.9, aspect=22, pad=0.01, extend=extend
-        )
+        if rects is None:
+            bar = fig.colorbar(
+                coll,
+                ax=ax,
+                location="bottom",
+                shrink=_BAR_SHRINK,
+                aspect=_BAR_ASPECT,
+                pad=0.01,
+                extend=extend,
+            )
+        else:
+            ax.set_position(rects[column][0])
+            cax = fig.add_axes(rects[column][1])
+            bar = fig.colorbar(coll, cax=cax, orientation="horizontal", extend=extend)
         bar.set_label(bar_label, fontsize=9)
         bar.ax.tick_params(labelsize=8)
         bar.ax.xaxis.set_major_locator(MaxNLocator(5))
@@ -227,9 +275,14 @@ def panel_artists(
     title: str | None = None,
     mesh_lines: bool = False,
     stress_limit: float | None = None,
+    fixed_layout: bool = False,
 ) -> _Panels:
     """Build the panel figure of ``frames[0]`` with view and colour limits fixed over all
-    ``frames`` (used by :func:`plot_panels` and :func:`gridfold.plots.animate`)."""
+    ``frames`` (used by :func:`plot_panels` and :func:`gridfold.plots.animate`).
+
+    ``fixed_layout``: place the panels and colour bars by :func:`_fixed_layout` (one draw per
+    save) instead of matplotlib's constrained layout (which measures every text first; an
+    animation lays out its first frame once and keeps that)."""
     frames = list(frames)
     cells = _drawn_cells(grid, depth)
     xlim, ylim = _view(fields, grid, frames, depth, cells)
@@ -248,6 +301,7 @@ def panel_artists(
         title=title,
         mesh_lines=mesh_lines,
         stress_limit=stress_limit,
+        fixed_layout=fixed_layout,
     )
 
 
@@ -319,6 +373,7 @@ def plot_panels(
         title=title,
         mesh_lines=mesh_lines,
         stress_limit=stress_limit,
+        fixed_layout=True,
     )
     path = Path(run_dir) / "panels.png" if path is None else Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

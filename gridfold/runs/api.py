@@ -18,22 +18,24 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pde
-from matplotlib.figure import Figure
 
+from .. import plots
 from ..analysis.surface import surface_self_intersections
 from ..grids import MaterialGrid
 from ..io.fields import RunFields
-from ..plots import animate, plot_panels, plot_surface_profiles
 from ..scene import Scene, SceneError, parse_override
 from ..scene import load_scene as _load_scene_file
 from ..scene.build import build_setup
 from ..simulation import GrowthSetup, RunResult, RunSettings
 from .folder import SUMMARY_FILE
 from .scene_run import run_scene
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn (gridfold.plots)
+    from matplotlib.figure import Figure
 
 __all__ = ["RunOutput", "load_scene", "open_run", "run"]
 
@@ -156,15 +158,15 @@ class RunOutput:
     def plot_panels(self, path=None, tau: float | None = None, **options) -> Figure:
         """The growth and stress panels of the snapshot nearest ``tau``
         (:func:`gridfold.plots.plot_panels`)."""
-        return plot_panels(self.path, self.grid, tau=tau, path=path, **options)
+        return plots.plot_panels(self.path, self.grid, tau=tau, path=path, **options)
 
     def plot_surface_profiles(self, path=None, **options) -> Figure:
         """The surface of every snapshot (:func:`gridfold.plots.plot_surface_profiles`)."""
-        return plot_surface_profiles(self.path, self.grid, path, **options)
+        return plots.plot_surface_profiles(self.path, self.grid, path, **options)
 
     def animate(self, path, **options) -> Path:
         """An animation of the snapshots (:func:`gridfold.plots.animate`)."""
-        return animate(self.path, self.grid, path, **options)
+        return plots.animate(self.path, self.grid, path, **options)
 
 
 def run(

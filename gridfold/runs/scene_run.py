@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import plots
 from .._version import __version__
 from ..analysis.folds import measure_folds
 from ..analysis.stress_patterns import stress_pattern
@@ -15,8 +16,6 @@ from ..io.atomic import remove_temporaries, write_text_atomic
 from ..io.checkpoint import CHECKPOINT_NAME, Checkpoint
 from ..io.fields import RunFields
 from ..io.paraview import write_paraview
-from ..plots import animate, plot_panels, plot_surface_profiles
-from ..plots.figure_rows import Row, plot_figure_rows
 from ..scene.build import build_setup
 from ..simulation import GrowthSetup, RunResult, RunSettings, run_growth
 from ..simulation.interrupts import interrupt_name, sigterm_as_interrupt
@@ -303,15 +302,16 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
         for tau in (*(t for t in scene.run.snapshots if t not in missing), None):
             suffix = "" if tau is None else f"_tau{tau:g}"
             path = out / f"panels{suffix}.png"
-            plot_panels(out, setup.grid, tau=tau, path=path)
+            plots.plot_panels(out, setup.grid, tau=tau, path=path)
             written.append(path)
-        plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
+        plots.plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
         written.append(out / "surface_profiles.png")
         if setup.grid.axisymmetric:  # the whole section and the revolved body (figs 8-11)
             path = out / "surface_3d.png"
             columns = ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"]
-            plot_figure_rows([Row(out, setup.grid, scene.meta.description[:40])], columns, path)
+            rows = [plots.Row(out, setup.grid, scene.meta.description[:40])]
+            plots.plot_figure_rows(rows, columns, path)
             written.append(path)
     if scene.output.animation:
-        written.append(animate(out, setup.grid, out / "folding.gif"))
+        written.append(plots.animate(out, setup.grid, out / "folding.gif"))
     return written

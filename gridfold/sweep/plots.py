@@ -1,4 +1,8 @@
-"""The figures of a sweep: λ/h against Γ_G over the closed forms, and a two-key phase map."""
+"""The figures of a sweep: λ/h against Γ_G over the closed forms, and a two-key phase map.
+
+matplotlib is imported when a figure is drawn, not with the package (the command line and a
+sweep's workers load it without drawing).
+"""
 
 from __future__ import annotations
 
@@ -7,8 +11,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from ..io.atomic import write_figure_atomic
 from ..theory import elastic_wavelength_over_thickness, wavelength_over_thickness
@@ -39,6 +41,8 @@ def plot_sweep_wavelengths(rows: Sequence[dict], path: str | Path) -> Path:
     finite = [g for g in gammas if math.isfinite(g) and g > 0]
     low, high = (min(finite), max(finite)) if finite else (1e-5, 1.0)
     g = np.geomspace(min(1e-5, low / 3), max(1.0, high * 3), 200)
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(5.5, 4.0), layout="constrained")
     ax = fig.subplots()
     for k, beta in enumerate(betas):
@@ -96,6 +100,8 @@ def plot_phase_map(rows: Sequence[dict], axes: Sequence[Axis], path: str | Path)
         onset[i, j] = _number(row.get("tau_onset"))
         state[i, j] = "folded" if math.isfinite(onset[i, j]) else "smooth"
 
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(10.0, 4.2), layout="constrained")
     panels = fig.subplots(1, 2)
     edges_x, edges_y = np.arange(shape[1] + 1) - 0.5, np.arange(shape[0] + 1) - 0.5
@@ -141,4 +147,6 @@ def plot_phase_map(rows: Sequence[dict], axes: Sequence[Axis], path: str | Path)
 
 
 def _rectangle(j: int, i: int, hatch: str, color: str):
+    from matplotlib.patches import Rectangle
+
     return Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch=hatch, ec=color, lw=0.0)

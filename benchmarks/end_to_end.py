@@ -1,0 +1,167 @@
+"""Where the CPU time of one ``gridfold run`` goes: imports, kernel loading, stepping, outputs.
+
+Each repeat is a fresh process running ``gridfold run SCENE`` (the command's own ``main``), with
+the CPU time (``time.process_time``) of these phases taken by wrapping the functions that do
+them; a phase called inside another is counted in its own phase only:
+
+- ``imports``: interpreter start-up and ``import gridfold.cli`` (matplotlib excluded);
+- ``matplotlib``: importing the parts of matplotlib the figures use (counted with the outputs,
+  since only drawing needs it);
+- ``kernel load``: first calls of the Numba kernels (``Dispatcher._compile_for_args``: loading
+  them from the disk cache, or compiling them when the cache is cold);
+- ``stepping``: the growth run (``run_growth``) less the other phases inside it;
+- ``hdf5``: ``fields.h5`` (``SnapshotWriter.add``, ``RunFields.read``);
+- ``checkpoints``: ``Checkpoint.save``;
+- ``paraview``: ``write_paraview``;
+- ``figures``: the PNGs (``plot_panels``, ``plot_surface_profiles``, ``plot_figure_rows``);
+- ``other``: the rest (scene loading and building, summary, JSON files, the header).
+
+The outputs' share is (matplotlib + hdf5 + paraview + figures) over the process total
+(``getrusage`` user + sys). Medians over ``--repeats`` runs after an untimed one that fills
+the Numba cache.
+
+    OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/end_to_end.py --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+PHASES = (
+    "imports",
+    "matplotlib",
+    "kernel load",
+    "stepping",
+    "hdf5",
+    "checkpoints",
+    "paraview",
+    "figures",
+    "other",
+)
+OUTPUTS = ("matplotlib", "hdf5", "paraview", "figures")
+
+
+def _child(out_dir: str, scene_args: list[str]) -> None:
+    """One timed run in this process; prints the phases as JSON on the last line."""
+    import resource
+    import time
+
+    start = resource.getrusage(resource.RUSAGE_SELF)
+    totals = dict.fromkeys(PHASES, 0.0)
+    totals["imports"] = start.ru_utime + start.ru_stime
+    stack = []  # [phase, start, time of nested phases]
+
+    def timed(phase, func):
+        def wrapper(*args, **kwargs):
+            if stack and stack[-1][0] == phase:  # recursion within one phase
+                return func(*args, **kwargs)
+            stack.append([phase, time.process_time(), 0.0])
+            try:
+                return func(*args, **kwargs)
+            finally:
+                _, t0, nested = stack.pop()
+                spent = time.process_time() - t0
+                totals[phase] += spent - nested
+                if stack:
+                    stack[-1][2] += spent
+
+        return wrapper
+
+    t0 = time.process_time()
+    import matplotlib.backends.backend_agg
+    import matplotlib.collections
+    import matplotlib.colors
+    import matplotlib.figure  # noqa: F401
+
+    totals["matplotlib"] = time.process_time() - t0
+    t0 = time.process_time()
+    import numba.core.dispatcher
+
+    from gridfold import cli
+    from gridfold.io import fields
+    from gridfold.io.checkpoint import Checkpoint
+    from gridfold.runs import scene_run
+
+    totals["imports"] += time.process_time() - t0
+    dispatcher = numba.core.dispatcher.Dispatcher
+    dispatcher._compile_for_args = timed("kernel load", dispatcher._compile_for_args)
+    fields.SnapshotWriter.add = timed("hdf5", fields.SnapshotWriter.add)
+    fields.RunFields.read = classmethod(timed("hdf5", fields.RunFields.read.__func__))
+    Checkpoint.save = timed("checkpoints", Checkpoint.save)
+    scene_run.run_growth = timed("stepping", scene_run.run_growth)
+    scene_run.write_paraview = timed("paraview", scene_run.write_paraview)
+    for name in ("plot_panels", "plot_surface_profiles", "plot_figure_rows", "animate"):
+        setattr(scene_run, name, timed("figures", getattr(scene_run, name)))
+    t_main = time.process_time()
+    code = cli.main(["run", *scene_args, "--out", out_dir, "--overwrite"])
+    main_time = time.process_time() - t_main
+    end = resource.getrusage(resource.RUSAGE_SELF)
+    total = end.ru_utime + end.ru_stime
+    inside = sum(totals[p] for p in PHASES if p not in ("imports", "matplotlib", "other"))
+    totals["other"] = main_time - inside
+    print(json.dumps({"exit": code, "total": total, **totals}))
+
+
+def run_once(scene_args: list[str], out_dir: str) -> dict:
+    env = dict(os.environ)
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.setdefault("NUMBA_NUM_THREADS", "1")
+    result = subprocess.run(
+        [sys.executable, __file__, "--child", out_dir, *scene_args],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def print_table(runs: list[dict]) -> dict:
+    medians = {k: statistics.median(r[k] for r in runs) for k in ("total", *PHASES)}
+    outputs = sum(medians[p] for p in OUTPUTS)
+    print(f"{'phase':<12} {'CPU s':>7} {'share':>6}   (median of {len(runs)} runs)")
+    for phase in PHASES:
+        print(f"{phase:<12} {medians[phase]:>7.2f} {medians[phase] / medians['total']:>6.1%}")
+    print(f"{'total':<12} {medians['total']:>7.2f}")
+    share = outputs / medians["total"]
+    print(f"{'outputs':<12} {outputs:>7.2f} {share:>6.1%}  ({' + '.join(OUTPUTS)})")
+    return {**medians, "outputs": outputs}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs (median)")
+    parser.add_argument("--json", metavar="FILE", help="write every run's phases to FILE")
+    parser.add_argument(
+        "scene_args",
+        nargs=argparse.REMAINDER,
+        help="arguments of gridfold run after the subcommand (default: the default scene)",
+    )
+    args = parser.parse_args()
+    print(
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '1')} "
+        f"NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', '1')}, "
+        f"gridfold run {' '.join(args.scene_args) or '(default scene)'}"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "run")
+        run_once(args.scene_args, out)  # fills the Numba cache
+        runs = [run_once(args.scene_args, out) for _ in range(args.repeats)]
+    medians = print_table(runs)
+    if args.json:
+        with open(args.json, "w") as f:
+            record = {"scene_args": args.scene_args, "runs": runs, "medians": medians}
+            json.dump(record, f, indent=1)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 2 and sys.argv[1] == "--child":
+        _child(sys.argv[2], sys.argv[3:])
+    else:
+        main()
