@@ -83,7 +83,7 @@ def _child(out_dir: str, scene_args: list[str]) -> None:
     t0 = time.process_time()
     import numba.core.dispatcher
 
-    from gridfold import cli
+    from gridfold import cli, plots
     from gridfold.io import fields
     from gridfold.io.checkpoint import Checkpoint
     from gridfold.runs import scene_run
@@ -97,7 +97,9 @@ def _child(out_dir: str, scene_args: list[str]) -> None:
     scene_run.run_growth = timed("stepping", scene_run.run_growth)
     scene_run.write_paraview = timed("paraview", scene_run.write_paraview)
     for name in ("plot_panels", "plot_surface_profiles", "plot_figure_rows", "animate"):
-        setattr(scene_run, name, timed("figures", getattr(scene_run, name)))
+        # scene_run calls them as gridfold.plots attributes (older versions imported them)
+        holder = scene_run if hasattr(scene_run, name) else plots
+        setattr(holder, name, timed("figures", getattr(holder, name)))
     t_main = time.process_time()
     code = cli.main(["run", *scene_args, "--out", out_dir, "--overwrite"])
     main_time = time.process_time() - t_main

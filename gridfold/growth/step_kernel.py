@@ -21,10 +21,12 @@ from numba import prange
 
 from .._jit import jit, renamed
 from ..mechanics.growth_derivatives import (
-    cell_centre_stress_derivatives,
     cell_gradient_growth_derivative,
+    centre_stress_derivatives,
+    new_stress_scratch,
 )
 from ..mechanics.kernels import cell_energy, cell_view, gather_cell, scatter_cell
+from ..mechanics.primitives import centre_deformation
 
 LOCAL_TOLERANCE = 1e-12
 LOCAL_MAX_ITERATIONS = 40
@@ -75,7 +77,14 @@ def local_growth_update(
     the :class:`GrowthStepData`, ``target_t`` and ``source_dtau`` the cell's sigma_bar_t0 and
     integrated source. Fills ``jac_inv`` = (dr/dL)^-1 and, if ``want_dx`` (for the tangent),
     ``d_dx`` = dsigma/dx at the solution. Returns a status code (OK, LOCAL_FAILURE,
-    INVERTED)."""
+    INVERTED).
+
+    The centre deformation (F at the centre, the F-bar factor of the stress) depends on ``xe``
+    only, so it is computed once for all iterations."""
+    b = np.empty((5, 8))
+    dalpha_x = np.empty(8)
+    f, alpha = centre_deformation(xe, cell_data, b, dalpha_x, want_dx)
+    scratch = new_stress_scratch()
     d_dgrowth = np.empty((2, 2))
     local_residual = np.empty(2)
     norm_old = np.inf
@@ -84,7 +93,9 @@ def local_growth_update(
     target_r = step.target_radial
     for _ in range(LOCAL_MAX_ITERATIONS):
         gr, gt = np.exp(log_growth[0]), np.exp(log_growth[1])
-        srr, stt = cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, False)
+        srr, stt = centre_stress_derivatives(
+            cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, False, scratch
+        )
         if not np.isfinite(srr):
             return INVERTED
         local_residual[0] = (
@@ -109,7 +120,9 @@ def local_growth_update(
         norm = max(abs(local_residual[0]), abs(local_residual[1]))
         if norm < LOCAL_TOLERANCE:
             if want_dx:  # dsigma/dx at the solution, once
-                cell_centre_stress_derivatives(xe, cell_data, gr, gt, d_dx, d_dgrowth, True)
+                centre_stress_derivatives(
+                    cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, True, scratch
+                )
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:
             return LOCAL_FAILURE

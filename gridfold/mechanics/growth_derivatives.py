@@ -21,19 +21,65 @@ Both are exact (analytic) derivatives, checked against central finite difference
 kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._jit import jit
-from .kernels import CENTRE, mean_dilatation, potential_derivatives
+from .kernels import cell_powers, potential_terms
 from .primitives import (
     bt_vector,
     cauchy_stress,
+    centre_deformation,
+    centre_dilatation,
     elastic_deformation,
     growth_constants,
     invariant_derivatives,
     planar_tensor,
     point_operator,
 )
+
+
+class StressScratch(NamedTuple):
+    """Temporaries of :func:`centre_stress_derivatives` (:func:`new_stress_scratch`), made once
+    per cell by the local growth iterations instead of once per iteration (an allocation costs
+    more than much of the arithmetic)."""
+
+    ginv: np.ndarray  # (2, 2)
+    fe: np.ndarray  # (3, 3)
+    fe_u: np.ndarray  # (3, 3)
+    bl: np.ndarray  # (3, 3)
+    sig: np.ndarray  # (3, 3)
+    mv: np.ndarray  # (2, 2)
+    sigma: np.ndarray  # (2,)
+    msq: np.ndarray  # (2,)
+    df: np.ndarray  # (5,)
+    dginv: np.ndarray  # (2, 2)
+    dfe: np.ndarray  # (3, 3)
+    dbl: np.ndarray  # (3, 3)
+    dsig: np.ndarray  # (2, 2)
+    dmv: np.ndarray  # (2, 2)
+
+
+@jit
+def new_stress_scratch() -> StressScratch:
+    """A fresh :class:`StressScratch` (uninitialised)."""
+    return StressScratch(
+        np.empty((2, 2)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((2, 2)),
+        np.empty(2),
+        np.empty(2),
+        np.empty(5),
+        np.empty((2, 2)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty((2, 2)),
+        np.empty((2, 2)),
+    )
 
 
 @jit
@@ -70,7 +116,7 @@ def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
 
 
 @jit
-def potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
+def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, powers):
     """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
     (``det_growth``) at fixed
     ``(s, J, J0)``, for the potential of :func:`~gridfold.mechanics.kernels.potential_derivatives`
@@ -83,20 +129,23 @@ def potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
         phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/J_G - 1)
                                 -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / J_G - kappa J0/J_G^2
 
+    ``powers`` are the cell's :func:`~gridfold.mechanics.kernels.cell_powers` (``c`` and the
+    powers of ``J0``).
+
     Returns
     -------
-    numpy.ndarray
-        ``d phi_{s, J, J0} / d J_G``, (3,).
+    tuple of float
+        ``d phi_{s, J, J0} / d J_G``.
     """
-    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
-    t1 = c * s * jac0**a * jac ** (-p)
-    out = np.empty(3)
-    out[0] = (5.0 / 3.0) * c * jac0**a * jac ** (-p) / det_growth
-    out[1] = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
-    out[2] = (5.0 / 3.0) * (
-        a * t1 / jac0 - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
+    c, j0a, _, j0_53, _ = powers
+    jp = jac ** (-p)
+    t1 = c * s * j0a * jp
+    d_s = (5.0 / 3.0) * c * j0a * jp / det_growth
+    d_j = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
+    d_j0 = (5.0 / 3.0) * (
+        a * t1 / jac0 - (2.0 / 3.0) * c * e * j0_53
     ) / det_growth - kappa * jac0 / (det_growth * det_growth)
-    return out
+    return d_s, d_j, d_j0
 
 
 @jit
@@ -168,27 +217,28 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     dj0_x = np.empty(8)
     m_c = np.empty((2, 2))
     out[:, :] = 0.0
-    if axisymmetric:  # the mean dilatation (kernels.mean_dilatation)
-        bq = np.empty((4, 5, 8))
-        hjq = np.empty((4, 5, 5))
-        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
-    else:
-        f0 = point_operator(b, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
-        _, jac0 = invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj)
-        bt_vector(b, dj, dj0_x)
+    # J0 as the energy has it: the centre value, or the mean dilatation axisymmetric
+    bq = np.empty((4, 5, 8))
+    hjq = np.empty((4, 5, 5))
+    jac0 = centre_dilatation(xe, cell_data, m, g33_inv2, b, hj, bq, hjq, dj0_x, ds, hs, dj)
     if not jac0 > 0.0:
         out[:, :] = np.nan
         return np.inf
 
     energy = 0.0
+    powers = cell_powers(jac0, mu, det_growth, a)
     for q in range(4):
         f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             out[:, :] = np.nan
             return np.inf
-        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
-        dphi_ddet = potential_growth_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
+        phi, d_s, _, _, h_sj, h_sj0, _, _, _ = potential_terms(
+            s, jac, jac0, mu, kappa, det_growth, p, a, e, powers
+        )
+        ddet_s, ddet_j, ddet_j0 = potential_growth_derivatives(
+            s, jac, jac0, kappa, det_growth, p, a, e, powers
+        )
         w = weights[q]
         energy += w * phi
         bt_vector(b, ds, ds_x)
@@ -201,12 +251,12 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
                 f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
             )
             bt_vector(b, ds_c, ds_cx)
-            dphi_s = dphi_ddet[0] * d_det_growth[c]  # d2phi[0, 0] = 0: phi is linear in s
-            dphi_j = dphi_ddet[1] * d_det_growth[c] + d2phi[1, 0] * s_c
-            dphi_j0 = dphi_ddet[2] * d_det_growth[c] + d2phi[2, 0] * s_c
+            dphi_s = ddet_s * d_det_growth[c]  # phi_ss = 0: phi is linear in s
+            dphi_j = ddet_j * d_det_growth[c] + h_sj * s_c
+            dphi_j0 = ddet_j0 * d_det_growth[c] + h_sj0 * s_c
             for r in range(8):
                 out[r, c] += w * (
-                    dphi_s * ds_x[r] + dphi[0] * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
+                    dphi_s * ds_x[r] + d_s * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
                 )
     return energy
 
@@ -261,50 +311,49 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
 
     where ``dm = dF e_r`` is zero along the growth directions.
     """
+    b = np.empty((5, 8))
+    dalpha_x = np.empty(8)
+    f, alpha = centre_deformation(xe, cell_data, b, dalpha_x, True)
+    return centre_stress_derivatives(
+        cell_data,
+        f,
+        b,
+        alpha,
+        dalpha_x,
+        growth_r,
+        growth_t,
+        d_dx,
+        d_dgrowth,
+        want_dx,
+        new_stress_scratch(),
+    )
+
+
+@jit(inline="always")  # its scratch tuple passed without reference counting per call
+def centre_stress_derivatives(
+    cell_data, f, b, alpha, dalpha_x, growth_r, growth_t, d_dx, d_dgrowth, want_dx, scratch
+):
+    """:func:`cell_centre_stress_derivatives` from the cell's centre deformation ``f``, ``b``,
+    ``alpha``, ``dalpha_x`` (:func:`~gridfold.mechanics.primitives.centre_deformation`): the
+    part that depends on the growth, repeated by the local growth iterations of one cell;
+    ``scratch`` is a :class:`StressScratch`."""
     axisymmetric = cell_data.axisymmetric
     e_r = cell_data.radial_direction
     e_t = cell_data.tangential_direction
     mu = cell_data.shear_modulus
     kappa = cell_data.bulk_modulus
-    b = np.empty((5, 8))
-    f = point_operator(
-        b,
-        xe,
-        cell_data.shape_gradients[CENTRE],
-        cell_data.shape_values[CENTRE],
-        cell_data.inverse_radius[CENTRE],
-        axisymmetric,
-    )
-    # F-bar scaling alpha = (Jbar/J)^(1/3) axisymmetric (1 in plane strain) and dalpha/dx
-    alpha = 1.0
-    dalpha_x = np.zeros(8)
-    if axisymmetric:
-        bq = np.empty((4, 5, 8))
-        hjq = np.empty((4, 5, 5))
-        jbar = mean_dilatation(xe, cell_data, bq, hjq, dalpha_x)
-        jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
-        if not (jbar > 0.0 and jc > 0.0):
-            d_dx[:, :] = np.nan
-            d_dgrowth[:, :] = np.nan
-            return np.nan, np.nan
-        alpha = (jbar / jc) ** (1.0 / 3.0)
-        djc = np.empty(5)
-        djc[0] = f[3] * f[4]
-        djc[1] = -f[2] * f[4]
-        djc[2] = -f[1] * f[4]
-        djc[3] = f[0] * f[4]
-        djc[4] = f[0] * f[3] - f[1] * f[2]
-        djc_x = np.empty(8)
-        bt_vector(b, djc, djc_x)
-        for r in range(8):
-            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - djc_x[r] / jc)
+    if not alpha > 0.0:  # Jbar or J at the centre not positive (alpha is NaN)
+        d_dx[:, :] = np.nan
+        d_dgrowth[:, :] = np.nan
+        return np.nan, np.nan
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
-    ginv = np.empty((2, 2))
+    ginv = scratch.ginv
     planar_tensor(inv_gr, inv_gt, e_r, e_t, ginv)
-    fe = np.empty((3, 3))
+    fe = scratch.fe
     elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
-    fe_u = fe.copy()  # F G^-1 before the F-bar scaling
+    fe_u = scratch.fe_u  # F G^-1 before the F-bar scaling
+    fe_u[:, :] = fe
     if axisymmetric:
         for i in range(3):
             for k in range(3):
@@ -315,16 +364,16 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         d_dx[:, :] = np.nan
         d_dgrowth[:, :] = np.nan
         return np.nan, np.nan
-    bl = np.empty((3, 3))
-    sig = np.empty((3, 3))
+    bl = scratch.bl
+    sig = scratch.sig
     _, iso, i1 = cauchy_stress(fe, mu, kappa, bl, sig)
     # unnormalised directions m = F e (columns: r, t)
-    mv = np.empty((2, 2))
+    mv = scratch.mv
     for i in range(2):
         mv[i, 0] = f[2 * i] * e_r[0] + f[2 * i + 1] * e_r[1]
         mv[i, 1] = f[2 * i] * e_t[0] + f[2 * i + 1] * e_t[1]
-    sigma = np.empty(2)
-    msq = np.empty(2)
+    sigma = scratch.sigma
+    msq = scratch.msq
     for c in range(2):
         msq[c] = mv[0, c] ** 2 + mv[1, c] ** 2
         acc = 0.0
@@ -333,12 +382,13 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
                 acc += mv[i, c] * sig[i, j] * mv[j, c]
         sigma[c] = acc / msq[c]
 
-    df = np.empty(5)
-    dginv = np.empty((2, 2))
-    dfe = np.zeros((3, 3))
-    dbl = np.empty((3, 3))
-    dsig = np.empty((2, 2))
-    dmv = np.empty((2, 2))
+    df = scratch.df
+    dginv = scratch.dginv
+    dfe = scratch.dfe
+    dfe[:, :] = 0.0
+    dbl = scratch.dbl
+    dsig = scratch.dsig
+    dmv = scratch.dmv
     for v in range(0 if want_dx else 8, 10):
         # seed: node coordinate v (< 8), G_r (8) or G_t (9)
         vr = 1.0 if v == 8 else 0.0

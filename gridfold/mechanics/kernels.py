@@ -39,19 +39,68 @@ from numba import prange
 
 from .._jit import jit, renamed
 from .kernel_data import CellKernelData
-from .primitives import (
+from .primitives import (  # CENTRE and mean_dilatation: part of this module's interface too
+    CENTRE,  # noqa: F401
     add_btab,
+    add_mean_dilatation_hessian,
     bt_vector,
     cauchy_stress,
+    centre_deformation,
+    centre_dilatation,
     elastic_deformation,
     growth_constants,
     invariant_derivatives,
+    mean_dilatation,  # noqa: F401
     planar_tensor,
     point_operator,
 )
 
 N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
-CENTRE = 4
+
+
+@jit
+def cell_powers(jac0, mu, det_growth, a):
+    """The powers of the potential that are constant over a cell: ``(c, J0^a, J0^(-2/3),
+    J0^(-5/3), J0^(-8/3))`` with ``c = (mu/2) det(G)^(5/3)`` (module docstring). Computed once
+    per cell, not at each Gauss point (a ``pow`` costs more than the rest of the potential)."""
+    return (
+        0.5 * mu * det_growth ** (5.0 / 3.0),
+        jac0**a,
+        jac0 ** (-2.0 / 3.0),
+        jac0 ** (-5.0 / 3.0),
+        jac0 ** (-8.0 / 3.0),
+    )
+
+
+@jit
+def potential_terms(s, jac, jac0, mu, kappa, det_growth, p, a, e, powers):
+    """phi(s, J, J0) and its first and second derivatives (see module docstring) as scalars,
+    with the cell's :func:`cell_powers` ``powers`` (only ``J^-p`` is taken here).
+
+    Returns
+    -------
+    tuple of float
+        ``(phi, phi_s, phi_J, phi_J0, phi_sJ, phi_sJ0, phi_JJ, phi_JJ0, phi_J0J0)``
+        (``phi_ss = 0``: phi is linear in s).
+    """
+    c, j0a, j0_23, j0_53, j0_83 = powers
+    jp = jac ** (-p)
+    t1 = c * s * j0a * jp
+    phi = (
+        t1
+        + c * e * j0_23
+        - 1.5 * det_growth * mu
+        + 0.5 * kappa / det_growth * (jac0 - det_growth) ** 2
+    )
+    d_s = c * j0a * jp
+    d_j = -p * t1 / jac
+    d_j0 = a * t1 / jac0 - (2.0 / 3.0) * c * e * j0_53 + kappa / det_growth * (jac0 - det_growth)
+    h_sj = -p * d_s / jac
+    h_sj0 = a * d_s / jac0
+    h_jj = p * (p + 1.0) * t1 / jac**2
+    h_jj0 = -p * a * t1 / (jac * jac0)
+    h_j0j0 = a * (a - 1.0) * t1 / jac0**2 + (10.0 / 9.0) * c * e * j0_83 + kappa / det_growth
+    return phi, d_s, d_j, d_j0, h_sj, h_sj0, h_jj, h_jj0, h_j0j0
 
 
 @jit
@@ -63,34 +112,17 @@ def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     tuple
         (phi, dphi (3,), d2phi (3, 3)) in the variable order (s, J, J0).
     """
-    c = 0.5 * mu * det_growth ** (5.0 / 3.0)
-    j0a = jac0**a
-    jp = jac ** (-p)
-    t1 = c * s * j0a * jp
-    phi = (
-        t1
-        + c * e * jac0 ** (-2.0 / 3.0)
-        - 1.5 * det_growth * mu
-        + 0.5 * kappa / det_growth * (jac0 - det_growth) ** 2
+    phi, d_s, d_j, d_j0, h_sj, h_sj0, h_jj, h_jj0, h_j0j0 = potential_terms(
+        s, jac, jac0, mu, kappa, det_growth, p, a, e, cell_powers(jac0, mu, det_growth, a)
     )
     dphi = np.empty(3)
     d2phi = np.zeros((3, 3))
-    dphi[0] = c * j0a * jp
-    dphi[1] = -p * t1 / jac
-    dphi[2] = (
-        a * t1 / jac0
-        - (2.0 / 3.0) * c * e * jac0 ** (-5.0 / 3.0)
-        + kappa / det_growth * (jac0 - det_growth)
-    )
-    d2phi[0, 1] = d2phi[1, 0] = -p * dphi[0] / jac
-    d2phi[0, 2] = d2phi[2, 0] = a * dphi[0] / jac0
-    d2phi[1, 1] = p * (p + 1.0) * t1 / jac**2
-    d2phi[1, 2] = d2phi[2, 1] = -p * a * t1 / (jac * jac0)
-    d2phi[2, 2] = (
-        a * (a - 1.0) * t1 / jac0**2
-        + (10.0 / 9.0) * c * e * jac0 ** (-8.0 / 3.0)
-        + kappa / det_growth
-    )
+    dphi[0], dphi[1], dphi[2] = d_s, d_j, d_j0
+    d2phi[0, 1] = d2phi[1, 0] = h_sj
+    d2phi[0, 2] = d2phi[2, 0] = h_sj0
+    d2phi[1, 1] = h_jj
+    d2phi[1, 2] = d2phi[2, 1] = h_jj0
+    d2phi[2, 2] = h_j0j0
     return phi, dphi, d2phi
 
 
@@ -108,49 +140,6 @@ def cell_view(grid_data, cell):
         grid_data.bulk_modulus[cell],
         grid_data.axisymmetric,
     )
-
-
-@jit
-def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
-    """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
-    (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
-    x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
-    ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
-
-    Axisymmetric grids only. Returns 0 if some ``J_q <= 0`` (an inverted cell).
-    """
-    ds = np.empty(5)
-    hs = np.empty((5, 5))
-    dj = np.empty(5)
-    dj_x = np.empty(8)
-    m = np.zeros((2, 2))  # J does not depend on the growth
-    dndx = cell_data.shape_gradients
-    n_pts = cell_data.shape_values
-    inv_radius = cell_data.inverse_radius
-    weights = cell_data.weights
-    total = weights[0] + weights[1] + weights[2] + weights[3]
-    jbar = 0.0
-    djbar_x[:] = 0.0
-    for q in range(4):
-        f = point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
-        _, jac = invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
-        if not jac > 0.0:
-            return 0.0
-        wq = weights[q] / total
-        jbar += wq * jac
-        bt_vector(bq[q], dj, dj_x)
-        for r in range(8):
-            djbar_x[r] += wq * dj_x[r]
-    return jbar
-
-
-@jit
-def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
-    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
-    (``weights`` (4,): the cell's Gauss weights)."""
-    total = weights[0] + weights[1] + weights[2] + weights[3]
-    for q in range(4):
-        add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
 @jit
@@ -203,12 +192,7 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
     hj0 = np.empty((5, 5))
     bq = np.empty((4, 5, 8))
     hjq = np.empty((4, 5, 5))
-    if axisymmetric:
-        jac0 = mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
-    else:
-        f0 = point_operator(b0, xe, dndx[CENTRE], n_pts[CENTRE], inv_radius[CENTRE], False)
-        _, jac0 = invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
-        bt_vector(b0, dj, dj0_x)
+    jac0 = centre_dilatation(xe, cell_data, m, g33_inv2, b0, hj0, bq, hjq, dj0_x, ds, hs, dj)
     if not jac0 > 0.0:
         return np.inf
 
@@ -219,12 +203,15 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         hess[:, :] = 0.0
     htot = np.empty((5, 5))
     weight_dphi_dj0 = 0.0
+    powers = cell_powers(jac0, mu, det_growth, a)
     for q in range(4):
         f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:
             return np.inf
-        phi, dphi, d2phi = potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e)
+        phi, d_s, d_j, d_j0, h_sj, h_sj0, h_jj, h_jj0, h_j0j0 = potential_terms(
+            s, jac, jac0, mu, kappa, det_growth, p, a, e, powers
+        )
         w = weights[q]
         energy += w * phi
         if not (want_grad or want_hess):
@@ -233,23 +220,23 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         bt_vector(b, dj, dj_x)
         if want_grad:
             for r in range(8):
-                grad[r] += w * (dphi[0] * ds_x[r] + dphi[1] * dj_x[r] + dphi[2] * dj0_x[r])
+                grad[r] += w * (d_s * ds_x[r] + d_j * dj_x[r] + d_j0 * dj0_x[r])
         if want_hess:
-            weight_dphi_dj0 += w * dphi[2]
+            weight_dphi_dj0 += w * d_j0
             for i in range(5):
                 for j in range(5):
-                    htot[i, j] = dphi[0] * hs[i, j] + dphi[1] * hj[i, j]
+                    htot[i, j] = d_s * hs[i, j] + d_j * hj[i, j]
             add_btab(b, htot, w, hess)
             for r in range(8):
                 v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
                 for c in range(8):
                     u0, u1, u2 = ds_x[c], dj_x[c], dj0_x[c]
                     hess[r, c] += w * (
-                        d2phi[0, 1] * (v0 * u1 + v1 * u0)
-                        + d2phi[0, 2] * (v0 * u2 + v2 * u0)
-                        + d2phi[1, 1] * v1 * u1
-                        + d2phi[1, 2] * (v1 * u2 + v2 * u1)
-                        + d2phi[2, 2] * v2 * u2
+                        h_sj * (v0 * u1 + v1 * u0)
+                        + h_sj0 * (v0 * u2 + v2 * u0)
+                        + h_jj * v1 * u1
+                        + h_jj0 * (v1 * u2 + v2 * u1)
+                        + h_j0j0 * v2 * u2
                     )
     if want_hess:
         if axisymmetric:
@@ -348,21 +335,8 @@ def centre_stress(xe, cell_data, growth_r, growth_t, out):
     """
     axisymmetric = cell_data.axisymmetric
     b = np.empty((5, 8))
-    f = point_operator(
-        b,
-        xe,
-        cell_data.shape_gradients[CENTRE],
-        cell_data.shape_values[CENTRE],
-        cell_data.inverse_radius[CENTRE],
-        axisymmetric,
-    )
-    fbar = 1.0
-    if axisymmetric:
-        bq = np.empty((4, 5, 8))
-        hjq = np.empty((4, 5, 5))
-        djx = np.empty(8)
-        jbar = mean_dilatation(xe, cell_data, bq, hjq, djx)
-        fbar = (jbar / ((f[0] * f[3] - f[1] * f[2]) * f[4])) ** (1.0 / 3.0)
+    dalpha_x = np.empty(8)
+    f, fbar = centre_deformation(xe, cell_data, b, dalpha_x, False)
     er = cell_data.radial_direction
     et = cell_data.tangential_direction
     inv_gt = 1.0 / growth_t

@@ -11,12 +11,19 @@
   derivatives;
 * :func:`growth_constants`: ``det G``, ``G_33^-2`` and the exponents of the potential;
 * :func:`elastic_deformation`: ``F* = F G^-1`` (eq 1);
-* :func:`cauchy_stress`: the Cauchy stress of eq 2 for ``F*``.
+* :func:`cauchy_stress`: the Cauchy stress of eq 2 for ``F*``;
+* the F-bar preamble of a cell, written once for the energy, its growth derivatives, the
+  stress and the growth step: :func:`mean_dilatation` (and its Hessian,
+  :func:`add_mean_dilatation_hessian`), :func:`centre_dilatation` (``J0`` of the energy) and
+  :func:`centre_deformation` (``F`` at the centre and the F-bar factor of the stress).
 """
 
 import numpy as np
 
 from .._jit import jit
+
+CENTRE = 4
+"""Index of the cell centre among the 5 points of a cell (4 Gauss points, then the centre)."""
 
 
 @jit
@@ -174,3 +181,119 @@ def cauchy_stress(fe, mu, kappa, bl, sig):
             sig[i, j] = iso * bl[i, j]
         sig[i, i] += vol - iso * i1 / 3.0
     return jac, iso, i1
+
+
+@jit
+def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
+    """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
+    (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
+    x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
+    ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
+
+    Axisymmetric grids only. Returns 0 if some ``J_q <= 0`` (an inverted cell).
+    """
+    ds = np.empty(5)
+    hs = np.empty((5, 5))
+    dj = np.empty(5)
+    dj_x = np.empty(8)
+    m = np.zeros((2, 2))  # J does not depend on the growth
+    dndx = cell_data.shape_gradients
+    n_pts = cell_data.shape_values
+    inv_radius = cell_data.inverse_radius
+    weights = cell_data.weights
+    total = weights[0] + weights[1] + weights[2] + weights[3]
+    jbar = 0.0
+    djbar_x[:] = 0.0
+    for q in range(4):
+        f = point_operator(bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
+        _, jac = invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
+        if not jac > 0.0:
+            return 0.0
+        wq = weights[q] / total
+        jbar += wq * jac
+        bt_vector(bq[q], dj, dj_x)
+        for r in range(8):
+            djbar_x[r] += wq * dj_x[r]
+    return jbar
+
+
+@jit
+def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
+    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
+    (``weights`` (4,): the cell's Gauss weights)."""
+    total = weights[0] + weights[1] + weights[2] + weights[3]
+    for q in range(4):
+        add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
+
+
+@jit
+def centre_dilatation(xe, cell_data, m, g33_inv2, b0, hj0, bq, hjq, dj0_x, ds, hs, dj):
+    """``J0`` of the F-bar energy of a cell and ``dJ0/dx`` into ``dj0_x`` (8,).
+
+    Plane strain: ``J`` at the cell centre, with ``B`` and ``d2J/df2`` there into ``b0``
+    (5, 8) and ``hj0`` (5, 5) for the Hessian; axisymmetric: the mean dilatation
+    (:func:`mean_dilatation`, into ``bq``, ``hjq``). ``m``, ``g33_inv2`` are the metric of the
+    energy (``J`` does not depend on them); ``ds`` (5,), ``hs`` (5, 5), ``dj`` (5,) are
+    scratch. Returns ``J0`` (not positive for an inverted cell).
+    """
+    if cell_data.axisymmetric:
+        return mean_dilatation(xe, cell_data, bq, hjq, dj0_x)
+    f0 = point_operator(
+        b0,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        False,
+    )
+    _, jac0 = invariant_derivatives(f0, m, g33_inv2, False, ds, hs, dj, hj0)
+    bt_vector(b0, dj, dj0_x)
+    return jac0
+
+
+@jit
+def centre_deformation(xe, cell_data, b, dalpha_x, want_dalpha):
+    """``f`` of ``F`` at the cell centre (its ``B`` into ``b`` (5, 8)) and the F-bar factor of
+    the stress there, ``alpha = (Jbar / J_c)^(1/3)`` axisymmetric (1 in plane strain), with
+    ``dalpha/dx`` into ``dalpha_x`` (8,) if ``want_dalpha`` (zero in plane strain).
+
+    They depend on the node positions only: the local growth iterations of a cell
+    (:mod:`gridfold.growth.step_kernel`) compute them once.
+
+    Returns
+    -------
+    tuple
+        ``(f (5,), alpha)``; ``alpha`` is NaN for an inverted cell (``Jbar`` or ``J_c`` not
+        positive).
+    """
+    axisymmetric = cell_data.axisymmetric
+    f = point_operator(
+        b,
+        xe,
+        cell_data.shape_gradients[CENTRE],
+        cell_data.shape_values[CENTRE],
+        cell_data.inverse_radius[CENTRE],
+        axisymmetric,
+    )
+    dalpha_x[:] = 0.0
+    if not axisymmetric:
+        return f, 1.0
+    bq = np.empty((4, 5, 8))
+    hjq = np.empty((4, 5, 5))
+    jbar = mean_dilatation(xe, cell_data, bq, hjq, dalpha_x)
+    jc = (f[0] * f[3] - f[1] * f[2]) * f[4]
+    if not (jbar > 0.0 and jc > 0.0):
+        return f, np.nan
+    alpha = (jbar / jc) ** (1.0 / 3.0)
+    if want_dalpha:
+        djc = np.empty(5)
+        djc[0] = f[3] * f[4]
+        djc[1] = -f[2] * f[4]
+        djc[2] = -f[1] * f[4]
+        djc[3] = f[0] * f[4]
+        djc[4] = f[0] * f[3] - f[1] * f[2]
+        djc_x = np.empty(8)
+        bt_vector(b, djc, djc_x)
+        for r in range(8):
+            dalpha_x[r] = alpha / 3.0 * (dalpha_x[r] / jbar - djc_x[r] / jc)
+    return f, alpha
