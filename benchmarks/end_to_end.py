@@ -140,12 +140,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed runs (median)")
     parser.add_argument("--json", metavar="FILE", help="write every run's phases to FILE")
-    parser.add_argument(
-        "scene_args",
-        nargs=argparse.REMAINDER,
-        help="arguments of gridfold run after the subcommand (default: the default scene)",
-    )
-    args = parser.parse_args()
+    # every other argument is passed on to gridfold run (default: the default scene)
+    args, scene_args = parser.parse_known_args()
+    args.scene_args = scene_args
     print(
         f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '1')} "
         f"NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', '1')}, "

@@ -3,14 +3,17 @@
 Matrices, on the grids of scenes (default: ``default``, the rectangle of 8 960 unknowns;
 ``fig8_row1``, the meridian section; ``fig6a``, the elliptic annulus):
 
-- ``symmetric``: the tangent of the energy at a grown state (cortex G_t = 1.1, a seeded random
-  displacement of 2 % of the smallest cell), as an elastic Newton iteration has it;
+- ``definite``: the tangent of the energy of a slightly grown body (cortex G_t = 1.02) at its
+  reference positions, before any instability (positive definite);
+- ``indefinite``: that tangent shifted by ``-1.05 lambda_1`` (``lambda_1`` its eigenvalue
+  nearest zero, by ARPACK in shift-invert mode, i.e. its smallest): one negative eigenvalue,
+  as a tangent has just past an instability (the snap step minimises through such states);
+- ``disturbed``: the tangent with the cortex grown to G_t = 1.1 and a seeded random
+  displacement of 2 % of the smallest cell: symmetric and indefinite (the compressed cortex
+  has negative modes);
 - ``growth step``: the condensed tangent of an implicit growth step
-  (:class:`~gridfold.growth.implicit.ImplicitGrowthStep`, dtau = 0.01) at the same state:
-  unsymmetric, as every Newton iteration of a growth run has it;
-- ``indefinite``: the symmetric tangent shifted by ``-1.05 lambda_min`` (its smallest
-  eigenvalue, found by ARPACK in shift-invert mode): one negative eigenvalue, as a tangent
-  has just past an instability (the snap step minimises through such states).
+  (:class:`~gridfold.growth.implicit.ImplicitGrowthStep`, dtau = 0.01) at the disturbed
+  state: unsymmetric, as every Newton iteration of a growth run has it.
 
 Solvers, each where it applies and is installed:
 
@@ -63,25 +66,35 @@ def matrices(scene_name: str, seed: int = 0) -> tuple[dict, np.ndarray, int]:
     setup, _ = build_setup(load_scene(scene_name))
     grid = setup.grid
     op = HyperelasticOperator(grid, setup.material, setup.conditions)
-    growth_t = np.where(grid.cell_material == CORTEX, 1.1, 1.0)
+    cortex = grid.cell_material == CORTEX
+    op.set_growth(1.0, np.where(cortex, 1.02, 1.0))
+    u0 = op.free_vector(op.reference_positions())
+    definite = op.linearize(u0)[2].copy()
+    growth_t = np.where(cortex, 1.1, 1.0)
     op.set_growth(1.0, growth_t)
     rng = np.random.default_rng(seed)
-    u0 = op.free_vector(op.reference_positions())
     u = u0 + 0.02 * op.min_cell_size * rng.standard_normal(u0.shape)
-    symmetric = op.linearize(u)[2].copy()
+    disturbed = op.linearize(u)[2].copy()
     model = GrowthModel(grid, setup.material, setup.law, setup.effects)
     step = ImplicitGrowthStep(op, model)
     step.prepare(np.column_stack([np.zeros(grid.n_cells), np.log(growth_t)]), 0.01, 0.01)
     unsymmetric = step.linearize(u)[2].copy()
-    lam_min = spla.eigsh(symmetric, k=1, sigma=0, which="LM", return_eigenvectors=False)[0]
-    shifted = (symmetric - 1.05 * lam_min * sp.identity(op.n_free, format="csr")).tocsr()
+    lam_1 = spla.eigsh(definite, k=1, sigma=0, which="LM", return_eigenvectors=False)[0]
+    shifted = (definite - 1.05 * lam_1 * sp.identity(op.n_free, format="csr")).tocsr()
     shifted.sort_indices()
     found = {
-        "symmetric": (symmetric, True),
-        "growth step": (unsymmetric, False),
+        "definite": (definite, True),
         "indefinite": (shifted, True),
+        "disturbed": (disturbed, True),
+        "growth step": (unsymmetric, False),
     }
     return found, op.fill_reducing_ordering, op.n_free
+
+
+def near_zero_eigenvalues(a) -> list[float]:
+    """The 3 eigenvalues of the symmetric ``a`` nearest zero (its definiteness, as reported)."""
+    values = spla.eigsh(a, k=3, sigma=0, which="LM", return_eigenvectors=False)
+    return sorted(float(v) for v in values)
 
 
 class Cholmod:
@@ -193,6 +206,10 @@ def main() -> None:
         results[scene] = {"unknowns": n, "matrices": {}}
         for kind, (a, symmetric) in found.items():
             rows = {}
+            if symmetric:
+                near = near_zero_eigenvalues(a)
+                rows["eigenvalues_near_zero"] = near
+                print(f"{scene:<10} {n:>8} {kind:<12} eigenvalues nearest 0: {near}")
             for name, (factory, uses_ordering) in made.items():
                 r = time_solver(factory, uses_ordering, a, symmetric, ordering, args.repeats)
                 rows[name] = r

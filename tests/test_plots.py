@@ -1,5 +1,7 @@
 """Figures of a run: field panels on the deformed shape, surface profiles, animation."""
 
+import itertools
+
 import h5py
 import matplotlib.image as mpimg
 import numpy as np
@@ -41,6 +43,31 @@ def test_panels_png_size_axes_and_colour_bars(run, tmp_path):
     assert all(bar is not None for bar in bars)
     assert {bar.ax for bar in bars} == set(fig.axes) - set(panels)
     assert f"{_h5(run_dir)['times'][-1]:.4g}" in fig.get_suptitle()  # default: last snapshot
+
+
+def test_panels_fixed_layout_keeps_every_label_inside_and_apart(run, tmp_path):
+    """The panel figure is laid out without a layout engine: at the default size, every
+    panel, colour bar and text is inside the figure, the panels do not overlap, and each
+    colour bar lies under its panel with its tick labels below the panel's x label."""
+    run_dir, grid = run
+    fig = plot_panels(run_dir, grid, path=tmp_path / "panels.png")
+    assert fig.get_layout_engine() is None
+    renderer = fig.canvas.get_renderer()
+    figure_box = fig.bbox
+    panels = [ax for ax in fig.axes if any(isinstance(c, PolyCollection) for c in ax.collections)]
+    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]
+    for box in boxes:
+        assert figure_box.x0 <= box.x0 and box.x1 <= figure_box.x1 + 0.5
+        assert figure_box.y0 <= box.y0 and box.y1 <= figure_box.y1 + 0.5
+    tight = [ax.get_tightbbox(renderer) for ax in panels]
+    for left, right in itertools.pairwise(tight):
+        assert left.x1 <= right.x0  # tick labels of neighbours do not touch
+    for ax in panels:
+        bar = next(c.colorbar for c in ax.collections if isinstance(c, PolyCollection))
+        panel_box = ax.get_window_extent(renderer)
+        bar_box = bar.ax.get_window_extent(renderer)
+        assert bar_box.y1 < ax.xaxis.label.get_window_extent(renderer).y0
+        assert panel_box.x0 <= bar_box.x0 and bar_box.x1 <= panel_box.x1
 
 
 def test_panels_pick_nearest_snapshot_on_deformed_shape(run, tmp_path):

@@ -46,8 +46,8 @@ _DPI = 150
 # for the tick labels and axis labels at the font sizes set in :func:`_build`, so no layout
 # engine has to measure the text (constrained layout did, at about half the cost of a figure).
 _LEFT_IN, _RIGHT_IN, _GAP_IN = 0.62, 0.12, 0.3
-_TOP_IN, _BOTTOM_IN = 0.5, 0.95
-_BAR_OFFSET_IN = 0.4  # from the panel's lower edge to the colour bar's upper edge
+_TOP_IN, _BOTTOM_IN = 0.5, 1.0
+_BAR_OFFSET_IN = 0.45  # from the panel's lower edge to the colour bar's upper edge
 _BAR_SHRINK, _BAR_ASPECT = 0.9, 22.0
 
 
@@ -132,10 +132,13 @@ def _limits(
 
 
 def _auto_figsize(xlim, ylim, dpi: float) -> tuple[float, float]:
+    """12.6 in wide, as high as four panels of the view's aspect need in the fixed layout."""
     aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
-    height = _PANEL_WIDTH_IN * aspect + 1.35
+    width = 4 * _PANEL_WIDTH_IN + 0.6
+    panel = (width - _LEFT_IN - _RIGHT_IN - 3 * _GAP_IN) / 4
+    height = panel * aspect + _TOP_IN + _BOTTOM_IN
     height = round(height * dpi) / dpi
-    return 4 * _PANEL_WIDTH_IN + 0.6, height
+    return width, height
 
 
 def _fixed_layout(figsize, aspect: float, n: int):
