@@ -22,7 +22,8 @@ Solvers, each where it applies and is installed:
 - ``superlu-mmd``: the same without the given ordering (SuperLU's minimum degree on A^T + A);
 - ``pardiso``: gridfold's PARDISO wrapper (pypardiso; mtype -2 symmetric indefinite with
   Bunch-Kaufman pivoting, 11 unsymmetric), the symbolic analysis reused as in Newton;
-- ``cholmod``: CHOLMOD through kvxopt (supernodal Cholesky LL^T, symmetric matrices only;
+- ``cholmod``: CHOLMOD through kvxopt (``pip install ".[bench]"``; supernodal Cholesky LL^T,
+  symmetric matrices only;
   a matrix that is not positive definite is refused);
 - ``cholmod-ldl``: CHOLMOD's simplicial LDL^T (no pivoting);
 - ``qdldl``: QDLDL's LDL^T (no pivoting, AMD ordering; quasi-definite matrices), symmetric only.
