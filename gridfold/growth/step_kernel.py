@@ -21,11 +21,10 @@ from numba import prange
 
 from .._jit import jit, renamed
 from ..mechanics.growth_derivatives import (
-    cell_gradient_growth_derivative,
     centre_stress_derivatives,
     new_stress_scratch,
 )
-from ..mechanics.kernels import cell_energy, cell_view, gather_cell, scatter_cell
+from ..mechanics.kernels import cell_energy_mixed, cell_view, gather_cell, scatter_cell
 from ..mechanics.primitives import centre_deformation
 
 LOCAL_TOLERANCE = 1e-12
@@ -190,15 +189,25 @@ def _assemble_step(
                 continue
             growth_r[cell] = np.exp(log_growth_local[cell, 0])
             growth_t[cell] = np.exp(log_growth_local[cell, 1])
-        energy = cell_energy(
-            xe, cell_data, growth_r[cell], growth_t[cell], True, want_hess, grad, hess
+        # with the tangent, d2E/dx dG of a growing cell comes from the same Gauss loop
+        condense = want_hess and growing[cell]
+        mixed = np.empty((8, 2)) if condense else hess  # hess: a stand-in, not written
+        energy = cell_energy_mixed(
+            xe,
+            cell_data,
+            growth_r[cell],
+            growth_t[cell],
+            True,
+            want_hess,
+            grad,
+            hess,
+            condense,
+            mixed,
         )
         if not np.isfinite(energy):
             status[cell] = INVERTED
             continue
-        if want_hess and growing[cell]:
-            mixed = np.empty((8, 2))
-            cell_gradient_growth_derivative(xe, cell_data, growth_r[cell], growth_t[cell], mixed)
+        if condense:
             # dG/dx = diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx
             dgdx = np.empty((2, 8))
             scale = step.dtau_gamma * step.inv_stress_scale

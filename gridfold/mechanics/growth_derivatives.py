@@ -26,17 +26,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import jit
-from .kernels import cell_powers, potential_terms
+from .kernels import cell_energy_mixed
 from .primitives import (
-    bt_vector,
     cauchy_stress,
     centre_deformation,
-    centre_dilatation,
     elastic_deformation,
-    growth_constants,
-    invariant_derivatives,
     planar_tensor,
-    point_operator,
 )
 
 
@@ -83,72 +78,6 @@ def new_stress_scratch() -> StressScratch:
 
 
 @jit
-def _growth_measures(growth_r, growth_t, e_r, e_t, axisymmetric):
-    """The growth-dependent data of the energy and their derivatives in (G_r, G_t).
-
-    Returns
-    -------
-    tuple
-        ``(m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e)``:
-        ``m = G^-T G^-1`` (2, 2) in the x-y basis and ``dm`` (2, 2, 2) its derivatives (last
-        index: G_r, G_t); ``g33_inv2 = G_33^-2`` (1 in plane strain) and its derivatives (2,);
-        ``det_growth = det G`` and its derivatives (2,); the exponents ``p, a, e`` of
-        :func:`~gridfold.mechanics.kernels.potential_derivatives`.
-    """
-    inv_gr = 1.0 / growth_r
-    inv_gt = 1.0 / growth_t
-    m = np.empty((2, 2))
-    planar_tensor(inv_gr**2, inv_gt**2, e_r, e_t, m)
-    dm = np.empty((2, 2, 2))
-    planar_tensor(-2.0 * inv_gr**3, 0.0, e_r, e_t, dm[:, :, 0])
-    planar_tensor(0.0, -2.0 * inv_gt**3, e_r, e_t, dm[:, :, 1])
-    det_growth, g33_inv2, p, a, e = growth_constants(growth_r, growth_t, axisymmetric)
-    dg33_inv2 = np.zeros(2)
-    d_det_growth = np.empty(2)
-    if axisymmetric:
-        d_det_growth[0] = growth_t * growth_t
-        d_det_growth[1] = 2.0 * growth_r * growth_t
-        dg33_inv2[1] = -2.0 * inv_gt**3
-    else:
-        d_det_growth[0] = growth_t
-        d_det_growth[1] = growth_r
-    return m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e
-
-
-@jit
-def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, powers):
-    """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
-    (``det_growth``) at fixed
-    ``(s, J, J0)``, for the potential of :func:`~gridfold.mechanics.kernels.potential_derivatives`
-    (eq 3 in the variables of :mod:`gridfold.mechanics.kernels`).
-
-    With ``c = (mu/2) J_G^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ J_G^(5/3)``)::
-
-        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / J_G
-        phi_J  = -p t1 / J                                     -> (5/3) phi_J / J_G
-        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/J_G - 1)
-                                -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / J_G - kappa J0/J_G^2
-
-    ``powers`` are the cell's :func:`~gridfold.mechanics.kernels.cell_powers` (``c`` and the
-    powers of ``J0``).
-
-    Returns
-    -------
-    tuple of float
-        ``d phi_{s, J, J0} / d J_G``.
-    """
-    c, j0a, _, j0_53, _ = powers
-    jp = jac ** (-p)
-    t1 = c * s * j0a * jp
-    d_s = (5.0 / 3.0) * c * j0a * jp / det_growth
-    d_j = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
-    d_j0 = (5.0 / 3.0) * (
-        a * t1 / jac0 - (2.0 / 3.0) * c * e * j0_53
-    ) / det_growth - kappa * jac0 / (det_growth * det_growth)
-    return d_s, d_j, d_j0
-
-
-@jit
 def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     """Mixed second derivative ``d2E_cell / dx dG`` of the discrete cell energy (eqs 1-5).
 
@@ -186,78 +115,17 @@ def cell_gradient_growth_derivative(xe, cell_data, growth_r, growth_t, out):
     ``dM/dG_r = -2 G_r^-3 e_r e_r^T``, ``dM/dG_t = -2 G_t^-3 e_t e_t^T``; axisymmetric
     ``G_33 = G_t`` so ``dG_33^-2/dG_t = -2 G_t^-3`` (zero in plane strain, where ``G_33 = 1``).
     ``J_G = G_r G_t`` (plane strain) or ``G_r G_t^2`` (axisymmetric);
-    ``dphi/dJ_G`` is :func:`potential_growth_derivatives`.
+    ``dphi/dJ_G`` is :func:`~gridfold.mechanics.kernels.potential_growth_derivatives`; the
+    sums are taken in the Gauss loop of the energy itself
+    (:func:`~gridfold.mechanics.kernels.cell_energy_mixed`).
     """
-    axisymmetric = cell_data.axisymmetric
-    mu = cell_data.shear_modulus
-    kappa = cell_data.bulk_modulus
-    weights = cell_data.weights
-    dndx = cell_data.shape_gradients
-    n_pts = cell_data.shape_values
-    inv_radius = cell_data.inverse_radius
-    m, dm, g33_inv2, dg33_inv2, det_growth, d_det_growth, p, a, e = _growth_measures(
-        growth_r,
-        growth_t,
-        cell_data.radial_direction,
-        cell_data.tangential_direction,
-        axisymmetric,
+    grad = np.empty(8)
+    hess = np.empty((8, 8))
+    energy = cell_energy_mixed(
+        xe, cell_data, growth_r, growth_t, False, False, grad, hess, True, out
     )
-    b = np.empty((5, 8))
-    ds = np.empty(5)
-    hs = np.empty((5, 5))
-    dj = np.empty(5)
-    hj = np.empty((5, 5))
-    ds_c = np.empty(5)  # d(ds/df)/dG_c
-    hs_c = np.empty((5, 5))
-    dj_c = np.empty(5)
-    hj_c = np.empty((5, 5))
-    ds_x = np.empty(8)
-    ds_cx = np.empty(8)
-    dj_x = np.empty(8)
-    dj0_x = np.empty(8)
-    m_c = np.empty((2, 2))
-    out[:, :] = 0.0
-    # J0 as the energy has it: the centre value, or the mean dilatation axisymmetric
-    bq = np.empty((4, 5, 8))
-    hjq = np.empty((4, 5, 5))
-    jac0 = centre_dilatation(xe, cell_data, m, g33_inv2, b, hj, bq, hjq, dj0_x, ds, hs, dj)
-    if not jac0 > 0.0:
+    if not np.isfinite(energy):
         out[:, :] = np.nan
-        return np.inf
-
-    energy = 0.0
-    powers = cell_powers(jac0, mu, det_growth, a)
-    for q in range(4):
-        f = point_operator(b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
-        s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
-        if not jac > 0.0:
-            out[:, :] = np.nan
-            return np.inf
-        phi, d_s, _, _, h_sj, h_sj0, _, _, _ = potential_terms(
-            s, jac, jac0, mu, kappa, det_growth, p, a, e, powers
-        )
-        ddet_s, ddet_j, ddet_j0 = potential_growth_derivatives(
-            s, jac, jac0, kappa, det_growth, p, a, e, powers
-        )
-        w = weights[q]
-        energy += w * phi
-        bt_vector(b, ds, ds_x)
-        bt_vector(b, dj, dj_x)
-        for c in range(2):
-            for k in range(2):
-                for n in range(2):
-                    m_c[k, n] = dm[k, n, c]
-            s_c, _ = invariant_derivatives(
-                f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
-            )
-            bt_vector(b, ds_c, ds_cx)
-            dphi_s = ddet_s * d_det_growth[c]  # phi_ss = 0: phi is linear in s
-            dphi_j = ddet_j * d_det_growth[c] + h_sj * s_c
-            dphi_j0 = ddet_j0 * d_det_growth[c] + h_sj0 * s_c
-            for r in range(8):
-                out[r, c] += w * (
-                    dphi_s * ds_x[r] + d_s * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
-                )
     return energy
 
 

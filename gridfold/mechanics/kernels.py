@@ -143,7 +143,70 @@ def cell_view(grid_data, cell):
 
 
 @jit
+def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, powers):
+    """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
+    (``det_growth``) at fixed
+    ``(s, J, J0)``, for the potential of :func:`potential_derivatives`
+    (eq 3 in the variables of :mod:`gridfold.mechanics.kernels`).
+
+    With ``c = (mu/2) J_G^(5/3)`` and ``t1 = c s J0^a J^-p`` (both ``~ J_G^(5/3)``)::
+
+        phi_s  = c J0^a J^-p                                   -> (5/3) phi_s / J_G
+        phi_J  = -p t1 / J                                     -> (5/3) phi_J / J_G
+        phi_J0 = a t1/J0 - (2/3) c e J0^(-5/3) + kappa (J0/J_G - 1)
+                                -> (5/3)(a t1/J0 - (2/3) c e J0^(-5/3)) / J_G - kappa J0/J_G^2
+
+    ``powers`` are the cell's :func:`cell_powers` (``c`` and the
+    powers of ``J0``).
+
+    Returns
+    -------
+    tuple of float
+        ``d phi_{s, J, J0} / d J_G``.
+    """
+    c, j0a, _, j0_53, _ = powers
+    jp = jac ** (-p)
+    t1 = c * s * j0a * jp
+    d_s = (5.0 / 3.0) * c * j0a * jp / det_growth
+    d_j = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
+    d_j0 = (5.0 / 3.0) * (
+        a * t1 / jac0 - (2.0 / 3.0) * c * e * j0_53
+    ) / det_growth - kappa * jac0 / (det_growth * det_growth)
+    return d_s, d_j, d_j0
+
+
+@jit
+def growth_metric_derivatives(growth_r, growth_t, e_r, e_t, axisymmetric, dm, dg33_inv2, d_det):
+    """The derivatives in (G_r, G_t) of the growth data of the energy: ``dm`` (2, 2, 2) of the
+    metric ``M = G^-T G^-1`` (last index: G_r, G_t), ``dg33_inv2`` (2,) of ``G_33^-2`` (zero
+    in plane strain, where ``G_33 = 1``) and ``d_det`` (2,) of ``det G``."""
+    inv_gr = 1.0 / growth_r
+    inv_gt = 1.0 / growth_t
+    planar_tensor(-2.0 * inv_gr**3, 0.0, e_r, e_t, dm[:, :, 0])
+    planar_tensor(0.0, -2.0 * inv_gt**3, e_r, e_t, dm[:, :, 1])
+    dg33_inv2[:] = 0.0
+    if axisymmetric:
+        d_det[0] = growth_t * growth_t
+        d_det[1] = 2.0 * growth_r * growth_t
+        dg33_inv2[1] = -2.0 * inv_gt**3
+    else:
+        d_det[0] = growth_t
+        d_det[1] = growth_r
+
+
+@jit
 def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, hess):
+    """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked
+    (:func:`cell_energy_mixed` without the growth derivative)."""
+    return cell_energy_mixed(
+        xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, hess, False, hess
+    )
+
+
+@jit
+def cell_energy_mixed(
+    xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, hess, want_mixed, mixed
+):
     """Energy of one cell; fills ``grad`` (8,) and ``hess`` (8, 8) when asked.
 
     Parameters
@@ -156,6 +219,13 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         The cell's growth stretches G_r, G_t (eq 4).
     want_grad, want_hess : bool
         Fill ``grad`` (8,) and ``hess`` (8, 8), node-major ``x0, y0, x1, ...``.
+    want_mixed : bool
+        Fill ``mixed`` (8, 2) with ``d grad / d(G_r, G_t)``, the mixed second derivative
+        ``d2E/dx dG`` of
+        :func:`gridfold.mechanics.growth_derivatives.cell_gradient_growth_derivative` (whose
+        notes derive it), in the same Gauss loop (the implicit growth step needs it
+        with the tangent of every growing cell). ``mixed`` is not touched otherwise (any 2-d
+        array can stand in for it).
 
     Returns
     -------
@@ -201,6 +271,18 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         grad[:] = 0.0
     if want_hess:
         hess[:, :] = 0.0
+    if want_mixed:
+        mixed[:, :] = 0.0
+        dm = np.empty((2, 2, 2))
+        dg33_inv2 = np.empty(2)
+        d_det = np.empty(2)
+        growth_metric_derivatives(growth_r, growth_t, e_r, e_t, axisymmetric, dm, dg33_inv2, d_det)
+        m_c = np.empty((2, 2))
+        ds_c = np.empty(5)  # d(ds/df)/dG_c
+        hs_c = np.empty((5, 5))
+        dj_c = np.empty(5)
+        hj_c = np.empty((5, 5))
+        ds_cx = np.empty(8)
     htot = np.empty((5, 5))
     weight_dphi_dj0 = 0.0
     powers = cell_powers(jac0, mu, det_growth, a)
@@ -214,10 +296,29 @@ def cell_energy(xe, cell_data, growth_r, growth_t, want_grad, want_hess, grad, h
         )
         w = weights[q]
         energy += w * phi
-        if not (want_grad or want_hess):
+        if not (want_grad or want_hess or want_mixed):
             continue
         bt_vector(b, ds, ds_x)
         bt_vector(b, dj, dj_x)
+        if want_mixed:
+            ddet_s, ddet_j, ddet_j0 = potential_growth_derivatives(
+                s, jac, jac0, kappa, det_growth, p, a, e, powers
+            )
+            for c in range(2):
+                for k in range(2):
+                    for n in range(2):
+                        m_c[k, n] = dm[k, n, c]
+                s_c, _ = invariant_derivatives(
+                    f, m_c, dg33_inv2[c], axisymmetric, ds_c, hs_c, dj_c, hj_c
+                )
+                bt_vector(b, ds_c, ds_cx)
+                dphi_s = ddet_s * d_det[c]  # phi_ss = 0: phi is linear in s
+                dphi_j = ddet_j * d_det[c] + h_sj * s_c
+                dphi_j0 = ddet_j0 * d_det[c] + h_sj0 * s_c
+                for r in range(8):
+                    mixed[r, c] += w * (
+                        dphi_s * ds_x[r] + d_s * ds_cx[r] + dphi_j * dj_x[r] + dphi_j0 * dj0_x[r]
+                    )
         if want_grad:
             for r in range(8):
                 grad[r] += w * (d_s * ds_x[r] + d_j * dj_x[r] + d_j0 * dj0_x[r])
