@@ -62,7 +62,7 @@ _POINT_HESSIAN = 75 + 464 + 22 * 64  # H_s, H_J combined, B^T H B, the rank upda
 _CENTRE_HESSIAN = 64 + 272  # B0^T H_J0 B0
 _LOCAL_ITERATION = 800  # centre stress and its 2 growth derivatives, the 2x2 update
 _STRESS_DX = 8 * 280  # the 8 node-coordinate derivatives of the centre stress
-_MIXED = 145 + 4 * 697  # d2E/dx dG: the Gauss loop again, with 2 growth directions
+_MIXED = 4 * 420  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
 _CONDENSE = 96 + 256  # dG/dx and the rank-2 update of the tangent
 
 
@@ -72,9 +72,9 @@ def flop_estimate(kernel: str, growing_fraction: float, local_iterations: int = 
     energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual adds 4 x 216
     (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss point 75 (H_s, H_J
     combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the second-derivative terms in
-    (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9717. The growth step adds, per core cell, 800
+    (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800
     per local Newton iteration (centre stress, its growth derivatives, the 2x2 update) and
-    for the tangent 2240 (the stress's x-derivatives), 2933 (d2E/dx dG, a second Gauss loop)
+    for the tangent 2240 (the stress's x-derivatives), 1680 (d2E/dx dG, in the Gauss loop)
     and 352 (the condensation). ``growing_fraction`` of the cells are core cells.
     """
     energy = _CENTRE_J0 + 4 * _POINT_ENERGY
