@@ -158,8 +158,8 @@ class ImplicitGrowthSolver(SolverBase):
     applied to the node positions in units of the scale, so that a fold that grows fast
     while log G changes slowly (near an instability) limits the step too.
 
-    With ``order=2`` the steps are variable-step BDF2 (second order, L-stable for any step
-    ratio up to 1 + sqrt(2); the ratio here is at most 2) through
+    With ``order=2`` the steps are variable-step BDF2 (second order; L-stable at constant
+    steps, zero-stable for step ratios below 1 + sqrt(2), and the ratio here is at most 2) through
     :meth:`ImplicitGrowthStep.prepare`'s ``previous`` argument, with the error estimate
     :meth:`StepSizeLaw.error_second_order`. BDF2 needs the accepted state before the last:
     the first step, the step after a snap, and a step that starts on a breakpoint (where the
