@@ -42,3 +42,22 @@ def random_state(kind: str, rng, bulk_ratio=50.0, beta=2.5, amplitude=0.01):
     x = grid.node_positions * (1.1 + 0.1 * rng.random(2))
     x = x + amplitude * rng.standard_normal(x.shape)
     return op, op.free_vector(x)
+
+
+def banded_rectangle_setup(length: float, core_depth: float, cells_per_thickness: int = 1):
+    """A small rectangle (h = 0.05, beta = 1, kappa/mu = 100, Gamma_G = 2.5e-3) seeded by the
+    eq 13 band imperfection: the setup of a quick growth run."""
+    from gridfold.grids import rectangle_grid
+    from gridfold.growth import BandImperfection, GrowthLaw
+    from gridfold.mechanics import rectangle_conditions
+    from gridfold.simulation import GrowthSetup
+
+    grid = rectangle_grid(length, core_depth, 0.05, cells_per_thickness)
+    return GrowthSetup(
+        grid,
+        Material(1.0, 100.0),
+        GrowthLaw(2.5e-3),
+        [BandImperfection()],
+        rectangle_conditions(),
+        0.05,
+    )

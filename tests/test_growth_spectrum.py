@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import banded_rectangle_setup
 
 from gridfold.analysis.growth_spectrum import (
     GrowthJacobian,
@@ -10,7 +11,7 @@ from gridfold.analysis.growth_spectrum import (
     modal_growth_rates,
 )
 from gridfold.grids import rectangle_grid
-from gridfold.growth import BandImperfection, GrowthLaw, GrowthModel, StressDrivenGrowth
+from gridfold.growth import GrowthLaw, GrowthModel, StressDrivenGrowth
 from gridfold.io.checkpoint import Checkpoint
 from gridfold.io.fields import RunFields
 from gridfold.mechanics import Material, rectangle_conditions
@@ -133,15 +134,7 @@ def test_modal_rates_against_the_exact_linearized_rectangle(tau):
 def onset_run(tmp_path, onset_spectrum):
     """A small rectangle seeded by the band imperfection, stopped at the onset (0.1 h)."""
 
-    grid = rectangle_grid(0.6, 0.3, 0.05, 1)
-    setup = GrowthSetup(
-        grid,
-        Material(1.0, 100.0),
-        GrowthLaw(2.5e-3),
-        [BandImperfection()],
-        rectangle_conditions(),
-        0.05,
-    )
+    setup = banded_rectangle_setup(0.6, 0.3)
     settings = RunSettings(
         1.0,
         stop_fold_amplitude=0.1,

@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pde
 import pytest
+from helpers import banded_rectangle_setup
 
 from gridfold.grids import rectangle_grid
 from gridfold.growth import BandImperfection, GrowthLaw, StressDrivenGrowth
@@ -180,15 +181,7 @@ def test_a_run_that_fails_midway_stores_its_last_converged_state(
 def test_failed_run_is_reported_and_keeps_the_last_good_state(tmp_path):
     """A Newton solver that cannot converge: the run ends with converged = False, a reason,
     and the checkpoint of the last accepted step (here the initial state)."""
-    grid = rectangle_grid(length=0.4, core_depth=0.3, cortex_thickness=0.05, cells_per_thickness=1)
-    setup = GrowthSetup(
-        grid,
-        Material(1.0, 100.0),
-        GrowthLaw(2.5e-3),
-        [BandImperfection()],
-        rectangle_conditions(),
-        0.05,
-    )
+    setup = banded_rectangle_setup(0.4, 0.3)
     settings = RunSettings(0.05, progress=False, newton_tol=1e-30, dt_initial=0.01, snap="off")
     result = run_growth(setup, settings, tmp_path / "fail")
     assert not result.converged
