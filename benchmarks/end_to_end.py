@@ -17,10 +17,14 @@ them; a phase called inside another is counted in its own phase only:
 - ``other``: the rest (scene loading and building, summary, JSON files, the header).
 
 The outputs' share is (matplotlib + hdf5 + paraview + figures) over the process total
-(``getrusage`` user + sys). Medians over ``--repeats`` runs after an untimed one that fills
-the Numba cache.
+(``getrusage`` user + sys). Each phase is also timed in wall seconds (``perf_counter``), and the
+whole process as ``time`` shows it (from its start to its exit, measured by the parent; the
+interpreter's start-up is counted with the imports): on several threads the CPU time of the
+parallel phases exceeds the time waited. Medians over ``--repeats`` runs after an untimed one
+that fills the Numba cache.
 
     OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/end_to_end.py --repeats 5
+    OPENBLAS_NUM_THREADS=2 NUMBA_NUM_THREADS=2 python benchmarks/end_to_end.py --repeats 5
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 
 PHASES = (
     "imports",
@@ -53,34 +58,39 @@ def _child(out_dir: str, scene_args: list[str]) -> None:
     import time
 
     start = resource.getrusage(resource.RUSAGE_SELF)
+    wall_start = time.perf_counter()
     totals = dict.fromkeys(PHASES, 0.0)
+    walls = dict.fromkeys(PHASES, 0.0)
     totals["imports"] = start.ru_utime + start.ru_stime
-    stack = []  # [phase, start, time of nested phases]
+    stack = []  # [phase, CPU start, wall start, CPU and wall time of nested phases]
 
     def timed(phase, func):
         def wrapper(*args, **kwargs):
             if stack and stack[-1][0] == phase:  # recursion within one phase
                 return func(*args, **kwargs)
-            stack.append([phase, time.process_time(), 0.0])
+            stack.append([phase, time.process_time(), time.perf_counter(), 0.0, 0.0])
             try:
                 return func(*args, **kwargs)
             finally:
-                _, t0, nested = stack.pop()
-                spent = time.process_time() - t0
+                _, t0, w0, nested, nested_wall = stack.pop()
+                spent, spent_wall = time.process_time() - t0, time.perf_counter() - w0
                 totals[phase] += spent - nested
+                walls[phase] += spent_wall - nested_wall
                 if stack:
-                    stack[-1][2] += spent
+                    stack[-1][3] += spent
+                    stack[-1][4] += spent_wall
 
         return wrapper
 
-    t0 = time.process_time()
+    t0, w0 = time.process_time(), time.perf_counter()
     import matplotlib.backends.backend_agg
     import matplotlib.collections
     import matplotlib.colors
     import matplotlib.figure  # noqa: F401
 
     totals["matplotlib"] = time.process_time() - t0
-    t0 = time.process_time()
+    walls["matplotlib"] = time.perf_counter() - w0
+    t0, w0 = time.process_time(), time.perf_counter()
     import numba.core.dispatcher
 
     from gridfold import cli, plots
@@ -89,6 +99,7 @@ def _child(out_dir: str, scene_args: list[str]) -> None:
     from gridfold.runs import scene_run
 
     totals["imports"] += time.process_time() - t0
+    walls["imports"] = time.perf_counter() - w0  # and interpreter start-up: see run_once
     dispatcher = numba.core.dispatcher.Dispatcher
     dispatcher._compile_for_args = timed("kernel load", dispatcher._compile_for_args)
     fields.SnapshotWriter.add = timed("hdf5", fields.SnapshotWriter.add)
@@ -100,20 +111,24 @@ def _child(out_dir: str, scene_args: list[str]) -> None:
         # scene_run calls them as gridfold.plots attributes (older versions imported them)
         holder = scene_run if hasattr(scene_run, name) else plots
         setattr(holder, name, timed("figures", getattr(holder, name)))
-    t_main = time.process_time()
+    t_main, w_main = time.process_time(), time.perf_counter()
     code = cli.main(["run", *scene_args, "--out", out_dir, "--overwrite"])
-    main_time = time.process_time() - t_main
+    main_time, main_wall = time.process_time() - t_main, time.perf_counter() - w_main
     end = resource.getrusage(resource.RUSAGE_SELF)
     total = end.ru_utime + end.ru_stime
-    inside = sum(totals[p] for p in PHASES if p not in ("imports", "matplotlib", "other"))
-    totals["other"] = main_time - inside
-    print(json.dumps({"exit": code, "total": total, **totals}))
+    inside = [p for p in PHASES if p not in ("imports", "matplotlib", "other")]
+    totals["other"] = main_time - sum(totals[p] for p in inside)
+    walls["other"] = main_wall - sum(walls[p] for p in inside)
+    walls["in process"] = time.perf_counter() - wall_start
+    record = {"exit": code, "total": total, **totals, "wall": walls}
+    print(json.dumps(record))
 
 
 def run_once(scene_args: list[str], out_dir: str) -> dict:
     env = dict(os.environ)
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env.setdefault("NUMBA_NUM_THREADS", "1")
+    w0 = time.perf_counter()
     result = subprocess.run(
         [sys.executable, __file__, "--child", out_dir, *scene_args],
         capture_output=True,
@@ -121,19 +136,35 @@ def run_once(scene_args: list[str], out_dir: str) -> dict:
         env=env,
         check=True,
     )
-    return json.loads(result.stdout.strip().splitlines()[-1])
+    wall = time.perf_counter() - w0
+    record = json.loads(result.stdout.strip().splitlines()[-1])
+    # the process's wall time as `time` shows it; start-up before the child's first line
+    # (the interpreter, site) is counted with the imports
+    record["wall"]["imports"] += wall - record["wall"].pop("in process")
+    record["wall"]["total"] = wall
+    return record
 
 
 def print_table(runs: list[dict]) -> dict:
     medians = {k: statistics.median(r[k] for r in runs) for k in ("total", *PHASES)}
+    walls = {k: statistics.median(r["wall"][k] for r in runs) for k in ("total", *PHASES)}
     outputs = sum(medians[p] for p in OUTPUTS)
-    print(f"{'phase':<12} {'CPU s':>7} {'share':>6}   (median of {len(runs)} runs)")
-    for phase in PHASES:
-        print(f"{phase:<12} {medians[phase]:>7.2f} {medians[phase] / medians['total']:>6.1%}")
-    print(f"{'total':<12} {medians['total']:>7.2f}")
-    share = outputs / medians["total"]
-    print(f"{'outputs':<12} {outputs:>7.2f} {share:>6.1%}  ({' + '.join(OUTPUTS)})")
-    return {**medians, "outputs": outputs}
+    outputs_wall = sum(walls[p] for p in OUTPUTS)
+    print(
+        f"{'phase':<12} {'CPU s':>7} {'share':>6} {'wall s':>7} {'share':>6}"
+        f"   (median of {len(runs)} runs)"
+    )
+    for phase in (*PHASES, "total"):
+        cpu, wall = medians[phase], walls[phase]
+        print(
+            f"{phase:<12} {cpu:>7.2f} {cpu / medians['total']:>6.1%} "
+            f"{wall:>7.2f} {wall / walls['total']:>6.1%}"
+        )
+    print(
+        f"{'outputs':<12} {outputs:>7.2f} {outputs / medians['total']:>6.1%} "
+        f"{outputs_wall:>7.2f} {outputs_wall / walls['total']:>6.1%}  ({' + '.join(OUTPUTS)})"
+    )
+    return {**medians, "outputs": outputs, "wall": {**walls, "outputs": outputs_wall}}
 
 
 def main() -> None:

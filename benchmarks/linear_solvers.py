@@ -61,10 +61,10 @@ from gridfold.scene import load_scene
 from gridfold.scene.build import build_setup
 
 
-def matrices(scene_name: str, seed: int = 0) -> tuple[dict, np.ndarray, int]:
-    """The three tangents of ``scene_name`` (module docstring), the grid's ordering and the
-    number of unknowns."""
-    setup, _ = build_setup(load_scene(scene_name))
+def matrices(scene_name: str, seed: int = 0, overrides=()) -> tuple[dict, object, int]:
+    """The tangents of ``scene_name`` with ``overrides`` (``key=value``; module docstring),
+    the operator (whose orderings the solvers take) and the number of unknowns."""
+    setup, _ = build_setup(load_scene(scene_name, overrides))
     grid = setup.grid
     op = HyperelasticOperator(grid, setup.material, setup.conditions)
     cortex = grid.cell_material == CORTEX
@@ -89,7 +89,7 @@ def matrices(scene_name: str, seed: int = 0) -> tuple[dict, np.ndarray, int]:
         "disturbed": (disturbed, True),
         "growth step": (unsymmetric, False),
     }
-    return found, op.fill_reducing_ordering, op.n_free
+    return found, op, op.n_free
 
 
 def near_zero_eigenvalues(a) -> list[float]:
@@ -150,9 +150,10 @@ class Qdldl:
 
 def solvers() -> dict:
     """The solver factories that can be made here, by name; ``uses_ordering``: whether the
-    grid's fill-reducing ordering is handed to it."""
+    solver's ordering of the problem (``LinearSolver.ordering_for``) is handed to it."""
     made = {"superlu": (lambda: LinearSolver.from_name("superlu"), True)}
     made["superlu-mmd"] = (lambda: LinearSolver.from_name("superlu"), False)
+    made["banded"] = (lambda: LinearSolver.from_name("banded"), True)
     if LinearSolver.installed("pardiso"):
         made["pardiso"] = (lambda: LinearSolver.from_name("pardiso"), False)
     try:
@@ -171,11 +172,12 @@ def solvers() -> dict:
     return made
 
 
-def time_solver(factory, uses_ordering, a, symmetric, ordering, repeats) -> dict:
+def time_solver(factory, uses_ordering, a, symmetric, problem, repeats) -> dict:
     solver = factory()
     rng = np.random.default_rng(1)
     b = rng.standard_normal(a.shape[0])
-    kwargs = {"symmetric": symmetric, "ordering": ordering if uses_ordering else None}
+    ordering = solver.ordering_for(problem) if uses_ordering else None
+    kwargs = {"symmetric": symmetric, "ordering": ordering}
     times = []
     try:
         for _ in range(repeats + 1):
@@ -194,6 +196,12 @@ def main() -> None:
     parser.add_argument("--scenes", nargs="+", default=["default", "fig8_row1", "fig6a"])
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per median")
     parser.add_argument("--json", metavar="FILE", help="write the results to FILE")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="scene override"
+    )
+    parser.add_argument(
+        "--matrices", nargs="+", help="only these matrices (default: all four)", default=None
+    )
     args = parser.parse_args()
     made = solvers()
     print(f"solvers: {', '.join(made)}")
@@ -203,16 +211,18 @@ def main() -> None:
         f"{'(first)':>8} {'|Ax-b|/|b|':>11}"
     )
     for scene in args.scenes:
-        found, ordering, n = matrices(scene)
-        results[scene] = {"unknowns": n, "matrices": {}}
+        found, problem, n = matrices(scene, overrides=args.set)
+        results[scene] = {"unknowns": n, "overrides": args.set, "matrices": {}}
         for kind, (a, symmetric) in found.items():
+            if args.matrices and kind not in args.matrices:
+                continue
             rows = {}
             if symmetric:
                 near = near_zero_eigenvalues(a)
                 rows["eigenvalues_near_zero"] = near
                 print(f"{scene:<10} {n:>8} {kind:<12} eigenvalues nearest 0: {near}")
             for name, (factory, uses_ordering) in made.items():
-                r = time_solver(factory, uses_ordering, a, symmetric, ordering, args.repeats)
+                r = time_solver(factory, uses_ordering, a, symmetric, problem, args.repeats)
                 rows[name] = r
                 head = f"{scene:<10} {n:>8} {kind:<12} {name:<12}"
                 if "error" in r:

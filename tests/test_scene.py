@@ -226,7 +226,7 @@ def test_minimal_scene_gets_documented_defaults():
     assert (scene.material.beta, scene.material.bulk_ratio) == (1.0, 100.0)
     assert scene.growth.core == "stress"
     assert scene.solver.stepper == "implicit-bdf2"  # from solver.preset = "default"
-    assert scene.solver.linear_solver == "superlu"
+    assert scene.solver.linear_solver == "auto"
     assert (scene.solver.tolerance, scene.solver.dt_initial, scene.solver.dt_max) == (
         1e-3,
         1e-3,

@@ -129,6 +129,10 @@ class ImplicitGrowthStep:
     def fill_reducing_ordering(self) -> np.ndarray:
         return self.op.fill_reducing_ordering
 
+    @property
+    def band_ordering(self) -> np.ndarray:
+        return self.op.band_ordering
+
     def max_step_fraction(self, u: np.ndarray, step: np.ndarray) -> float:
         """Collision-free fraction of ``step`` (see :class:`HyperelasticOperator`)."""
         return self.op.max_step_fraction(u, step)

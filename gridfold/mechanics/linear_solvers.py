@@ -1,6 +1,7 @@
 """Sparse linear solvers behind one small interface, looked up by name.
 
-``superlu`` (SciPy, always available) and ``pardiso`` (pypardiso, optional extra
+``auto`` (the default: ``banded`` or ``superlu`` by the matrix's bandwidth), ``banded``
+(LAPACK's banded LU), ``superlu`` (SciPy) and ``pardiso`` (pypardiso, optional extra
 ``gridfold[pardiso]``) factorise; ``amg-krylov`` (:mod:`gridfold.mechanics.krylov`, registered
 when :mod:`gridfold.mechanics` is imported) sets up an algebraic-multigrid preconditioner in
 ``factorize`` and iterates in ``solve``; it needs the problem's node positions first
@@ -19,6 +20,8 @@ from typing import ClassVar
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 
 class LinearSolver:
@@ -61,6 +64,11 @@ class LinearSolver:
         """Whether the solver registered as ``name`` can be used here (its package is
         installed); False for an unknown name."""
         return name in cls._registry and cls._registry[name].available()
+
+    def ordering_for(self, problem) -> np.ndarray | None:
+        """The permutation of ``problem``'s unknowns to pass to :meth:`factorize` (None: the
+        solver orders them itself): the problem's ``fill_reducing_ordering`` if it has one."""
+        return getattr(problem, "fill_reducing_ordering", None)
 
     def set_geometry(self, positions: np.ndarray, free_mask: np.ndarray | None = None) -> None:
         """Node positions (n_nodes, dim) and free-dof mask of the problem, for a solver that
@@ -145,6 +153,133 @@ def _same_pattern(source, matrix) -> bool:
         and np.array_equal(indptr, matrix.indptr)
         and np.array_equal(indices, matrix.indices)
     )
+
+
+class BandedSolver(LinearSolver):
+    """LAPACK's banded LU with partial pivoting (``gbtrf``/``gbtrs``) in a band ordering of
+    the unknowns: the problem's ``band_ordering`` (the structured grid numbered line by line
+    across its shorter axis, :func:`~gridfold.mechanics.ordering.band_dof_ordering`), else a
+    reverse Cuthill-McKee ordering of the matrix.
+
+    With half bandwidths ``kl``, ``ku`` the factor costs about ``2 n kl (kl + ku)`` flops in
+    dense, blocked kernels and stores ``(2 kl + ku + 1) n`` numbers. On the paper's thin,
+    long grids (a few dozen nodes through the depth) that is faster than SuperLU in nested
+    dissection, whose fill grows more slowly with the width but whose sparse kernels run
+    slower per flop (``docs/linear-solvers.md``). The matrix is factorised as it is
+    (unsymmetric or not), with row interchanges: no threshold, unlike SuperLU's.
+    """
+
+    name = "banded"
+    max_band_bytes: ClassVar[int] = 2**31
+    """Largest band storage factorised; a wider band raises (choose ``superlu``)."""
+
+    def __init__(self):
+        # (source pattern, ordering, n, kl, ku, flat index of each stored entry in the band)
+        self._pattern = None
+        self._factor = None
+
+    def ordering_for(self, problem) -> np.ndarray | None:
+        return getattr(problem, "band_ordering", None)
+
+    def band_layout(self, matrix, ordering=None):
+        """``(ordering, kl, ku, index)``: the band ordering used, the half bandwidths of the
+        permuted matrix and where each stored entry of ``matrix`` goes in the flattened
+        (column-major) LAPACK band array; computed once per pattern and ordering."""
+        cached = self._pattern
+        if cached is not None and cached[1] is ordering and _same_pattern(cached[0], matrix):
+            return cached[2:]
+        given = ordering
+        if ordering is None:
+            ordering = reverse_cuthill_mckee(sp.csr_matrix(matrix), symmetric_mode=True)
+        n = matrix.shape[0]
+        rank = np.empty(n, dtype=np.int64)
+        rank[ordering] = np.arange(n)
+        rows = rank[np.repeat(np.arange(n), np.diff(matrix.indptr))]
+        cols = rank[matrix.indices]
+        kl = max(int(np.max(rows - cols, initial=0)), 0)
+        ku = max(int(np.max(cols - rows, initial=0)), 0)
+        ldab = 2 * kl + ku + 1
+        index = cols * ldab + (kl + ku + rows - cols)
+        self._pattern = (
+            (matrix.indptr.copy(), matrix.indices.copy()),
+            given,
+            np.asarray(ordering),
+            kl,
+            ku,
+            index,
+        )
+        return self._pattern[2:]
+
+    def factorize(self, matrix, symmetric=True, ordering=None):
+        del symmetric  # the matrix is factorised as stored
+        perm, kl, ku, index = self.band_layout(matrix, ordering)
+        n = matrix.shape[0]
+        ldab = 2 * kl + ku + 1
+        if ldab * n * 8 > self.max_band_bytes:
+            msg = (
+                f"the band of this matrix (half bandwidths {kl}, {ku}, n = {n}) needs "
+                f"{ldab * n * 8 / 2**30:.1f} GiB; use linear_solver 'superlu' or 'auto'"
+            )
+            raise RuntimeError(msg)
+        self._factor = None
+        band = np.zeros(ldab * n)
+        band[index] = matrix.data
+        lu, pivots, info = lapack.dgbtrf(band.reshape(n, ldab).T, kl, ku, overwrite_ab=True)
+        if info > 0:
+            raise RuntimeError(f"matrix is singular: zero pivot in column {info - 1} of {n}")
+        if info < 0:  # a bug, not a property of the matrix
+            raise RuntimeError(f"LAPACK dgbtrf: argument {-info} is invalid")
+        self._factor = (lu, pivots, kl, ku, perm)
+
+    def solve(self, rhs):
+        lu, pivots, kl, ku, perm = self._factor
+        x, info = lapack.dgbtrs(lu, kl, ku, rhs[perm], pivots)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dgbtrs: argument {-info} is invalid")
+        out = np.empty_like(x)
+        out[perm] = x
+        return out
+
+
+class AutoSolver(LinearSolver):
+    """The default: :class:`BandedSolver` where the matrix's band is narrow, else
+    :class:`SuperLUSolver` in nested dissection, decided per sparsity pattern.
+
+    The band is narrow when the half bandwidth in the band ordering is at most
+    :attr:`max_half_bandwidth`. Measured on gridfold's tangents (``benchmarks/linear_solvers.py``,
+    ``docs/linear-solvers.md``): the banded LU takes 0.44-0.6 of SuperLU's time at half
+    bandwidths 55-87 (the rectangle and the meridian section at 4 and 8 cells across the
+    cortex), 0.8-1.1 at 107 and 1.25 at 155 (the periodic elliptic annulus, numbered
+    zigzag). A pattern with distant couplings (self-contact across a fold), and a problem
+    without a ``band_ordering`` (the 3D slab), go to SuperLU. The choice depends on the
+    pattern only, never on timing, so a run takes the same steps on every machine.
+    """
+
+    name = "auto"
+    max_half_bandwidth: ClassVar[int] = 96
+
+    def __init__(self):
+        self._banded = BandedSolver()
+        self._superlu = SuperLUSolver()
+        self.chosen: LinearSolver | None = None
+        """The solver of the last factorisation."""
+
+    def ordering_for(self, problem):
+        return (self._banded.ordering_for(problem), self._superlu.ordering_for(problem))
+
+    def factorize(self, matrix, symmetric=True, ordering=None):
+        # (band, fill-reducing) from ordering_for; a single ordering is the fill-reducing one.
+        # Without a band ordering (the slab, whose band is wide anyway): SuperLU.
+        band, nested = ordering if isinstance(ordering, tuple) else (None, ordering)
+        narrow = False
+        if band is not None:
+            _, kl, ku, _ = self._banded.band_layout(matrix, band)
+            narrow = max(kl, ku) <= self.max_half_bandwidth
+        self.chosen = self._banded if narrow else self._superlu
+        self.chosen.factorize(matrix, symmetric, band if narrow else nested)
+
+    def solve(self, rhs):
+        return self.chosen.solve(rhs)
 
 
 class PardisoSolver(LinearSolver):

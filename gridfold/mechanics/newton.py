@@ -103,7 +103,7 @@ class NewtonSolver:
     increment_tol: float = 1e-10
     max_iterations: int = 25
     max_halvings: int = 12
-    linear_solver: str | LinearSolver = "superlu"
+    linear_solver: str | LinearSolver = "auto"
     reuse_factorization: bool = False
     reuse_contraction: float = 0.25
     stall_iterations: int = 3
@@ -226,7 +226,7 @@ class NewtonSolver:
                 self.linear_solver.factorize(
                     matrix,
                     symmetric=op.symmetric,
-                    ordering=getattr(op, "fill_reducing_ordering", None),
+                    ordering=self.linear_solver.ordering_for(op),
                 )
                 self._factorized_for = op
                 report.factorizations += 1

@@ -15,7 +15,7 @@ from .contact import SurfaceContact
 from .geometry import CellGeometry
 from .kernel_data import GridKernelData, build_kernel_data
 from .material import Material
-from .ordering import dof_ordering
+from .ordering import band_dof_ordering, dof_ordering
 from .sparsity import CsrPattern
 
 
@@ -184,6 +184,12 @@ class HyperelasticOperator:
         """Nested-dissection order of the unknowns for the sparse factorisation
         (:mod:`gridfold.mechanics.ordering`), computed once."""
         return dof_ordering(self.grid, self.dofs.free_mask)
+
+    @functools.cached_property
+    def band_ordering(self) -> np.ndarray:
+        """Band order of the unknowns for the banded LU
+        (:func:`~gridfold.mechanics.ordering.band_dof_ordering`), computed once."""
+        return band_dof_ordering(self.grid, self.dofs.free_mask)
 
     @functools.cached_property
     def min_cell_size(self) -> float:

@@ -125,6 +125,10 @@ class SlabOperator(HyperelasticOperator):
         """Nested-dissection order of the unknowns (:mod:`~gridfold.mechanics.ordering3d`)."""
         return dof_ordering3d(self.grid.node_shape, self.grid.periodic, self.dofs.free_mask)
 
+    #: No band ordering: a 3D grid's band is a whole plane of nodes wide, so ``auto``
+    #: factorises with SuperLU in nested dissection.
+    band_ordering = None
+
     @functools.cached_property
     def min_cell_size(self) -> float:
         """Shortest reference cell edge."""

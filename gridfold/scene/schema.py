@@ -327,7 +327,11 @@ class Solver:
     snap_viscosity: float = key(
         'drag of solver.snap = "viscous" (as solver.viscosity, for the snap only)', 1e-3, gt=0
     )
-    linear_solver: Literal[LINEAR_SOLVERS] = key("sparse direct solver", "superlu")
+    linear_solver: Literal[LINEAR_SOLVERS] = key(
+        "sparse direct solver; auto: banded LU on a narrow band, else superlu "
+        "(docs/linear-solvers.md)",
+        "auto",
+    )
 
 
 @dataclass(frozen=True)

@@ -187,7 +187,7 @@ class RunSettings:
     parallel: bool = field(default=True, metadata={"runtime": True})
     newton_tol: float = 1e-9
     reuse_factorization: bool = True
-    linear_solver: str = "superlu"
+    linear_solver: str = "auto"
     progress: bool = field(default=True, metadata={"runtime": True})
     max_wall_time: float | None = field(default=None, metadata={"runtime": True})
     max_cpu_time: float | None = field(default=None, metadata={"runtime": True})
