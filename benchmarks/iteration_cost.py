@@ -58,14 +58,20 @@ def _child(out_dir: str, run_args: list[str]) -> None:
     unknowns = []
     iterations = [0]
 
+    running = set()  # kinds being timed: a nested call (auto -> banded) counts once
+
     def timed(cls, name, kind):
         original = getattr(cls, name)
 
         def wrapper(*args, **kwargs):
+            if kind in running:
+                return original(*args, **kwargs)
+            running.add(kind)
             c0, w0 = time.process_time(), time.perf_counter()
             try:
                 return original(*args, **kwargs)
             finally:
+                running.discard(kind)
                 entry = stats[kind]
                 entry[0] += 1
                 entry[1] += time.process_time() - c0

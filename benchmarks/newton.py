@@ -91,7 +91,7 @@ def benchmark(size: str, solvers: list[str], parallel: bool, repeats: int) -> di
         linear = LinearSolver.from_name(name)
 
         def factor_solve(linear=linear):
-            linear.factorize(matrix, ordering=op.fill_reducing_ordering)
+            linear.factorize(matrix, ordering=linear.ordering_for(op))
             return linear.solve(residual)
 
         first, factor = median_time(factor_solve, repeats)

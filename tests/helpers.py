@@ -2,8 +2,10 @@
 
 import numpy as np
 
-from gridfold.grids import MaterialGrid, RectangleMapping, TensorMapping
-from gridfold.mechanics import HyperelasticOperator, Material
+from gridfold.grids import CORTEX, MaterialGrid, RectangleMapping, TensorMapping, rectangle_grid
+from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
+from gridfold.mechanics import HyperelasticOperator, Material, rectangle_conditions
+from gridfold.mechanics.supports import ellipse_conditions, ellipsoid_conditions
 
 
 class _QuarterAnnulus(TensorMapping):
@@ -61,3 +63,20 @@ def banded_rectangle_setup(length: float, core_depth: float, cells_per_thickness
         rectangle_conditions(),
         0.05,
     )
+
+
+def grown_paper_operator(kind: str) -> HyperelasticOperator:
+    """The operator of a coarse paper grid (``rectangle``, ``ellipse`` or ``ellipsoid``) with
+    its cortex grown 10 %: a tangent with the grid's real structure, for the linear solvers."""
+    if kind == "rectangle":
+        grid = rectangle_grid(length=0.6, core_depth=0.3, cells_per_thickness=3)
+        conditions = rectangle_conditions()
+    elif kind == "ellipse":
+        grid = ellipse_grid(cells_per_thickness=1, inner_radius=0.6)
+        conditions = ellipse_conditions(grid)
+    else:
+        grid = ellipsoid_grid(cells_per_thickness=1, inner_radius=0.6)
+        conditions = ellipsoid_conditions(grid)
+    op = HyperelasticOperator(grid, Material(1.0, 100.0), conditions)
+    op.set_growth(1.0, np.where(grid.cell_material == CORTEX, 1.1, 1.0))
+    return op

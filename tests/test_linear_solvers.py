@@ -3,13 +3,11 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from helpers import grown_paper_operator
 
-from gridfold.grids import CORTEX, rectangle_grid
-from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
-from gridfold.mechanics import HyperelasticOperator, LinearSolver, Material, rectangle_conditions
+from gridfold.mechanics import LinearSolver
 from gridfold.mechanics.linear_solvers import AutoSolver, BandedSolver, SuperLUSolver
 from gridfold.mechanics.ordering import band_nodes
-from gridfold.mechanics.supports import ellipse_conditions, ellipsoid_conditions
 
 
 def _cell_pairs(n_t, n_r, periodic):
@@ -40,21 +38,6 @@ def test_band_nodes_number_every_node_once_within_a_line(shape, periodic):
     assert width <= bound
 
 
-def _operator(kind):
-    if kind == "rectangle":
-        grid = rectangle_grid(length=0.6, core_depth=0.3, cells_per_thickness=3)
-        conditions = rectangle_conditions()
-    elif kind == "ellipse":
-        grid = ellipse_grid(cells_per_thickness=1, inner_radius=0.6)
-        conditions = ellipse_conditions(grid)
-    else:
-        grid = ellipsoid_grid(cells_per_thickness=1, inner_radius=0.6)
-        conditions = ellipsoid_conditions(grid)
-    op = HyperelasticOperator(grid, Material(1.0, 100.0), conditions)
-    op.set_growth(1.0, np.where(grid.cell_material == CORTEX, 1.1, 1.0))
-    return op
-
-
 def _matrix(op, symmetric, rng):
     matrix = op.tangent(op.free_vector(op.reference_positions()))
     if not symmetric:  # an unsymmetric matrix with the same pattern
@@ -70,7 +53,7 @@ def test_banded_lu_solves_like_superlu(kind, symmetric, use_grid_ordering, rng):
     """The banded LU's solution equals SuperLU's, in the grid's band ordering and in reverse
     Cuthill-McKee, for the symmetric tangent and an unsymmetric matrix of its pattern; its
     residual is at round-off (these tangents have condition numbers near 1e6)."""
-    op = _operator(kind)
+    op = grown_paper_operator(kind)
     matrix = _matrix(op, symmetric, rng)
     rhs = rng.standard_normal(op.n_free)
     banded, superlu = BandedSolver(), SuperLUSolver()
@@ -90,7 +73,7 @@ def test_banded_lu_solves_like_superlu(kind, symmetric, use_grid_ordering, rng):
 def test_grid_band_is_one_node_line_wide():
     """On the rectangle the band ordering's half bandwidth is two dofs per node over one
     radial line of nodes and one node more, what ``AutoSolver`` compares with its limit."""
-    op = _operator("rectangle")
+    op = grown_paper_operator("rectangle")
     n_r_nodes = op.grid.shape[1] + 1
     matrix = op.tangent(op.free_vector(op.reference_positions()))
     _, kl, ku, _ = BandedSolver().band_layout(matrix, op.band_ordering)
@@ -121,7 +104,7 @@ def test_banded_lu_reports_a_singular_matrix():
 
 
 def test_banded_lu_refuses_a_band_too_large_to_store(monkeypatch):
-    op = _operator("rectangle")
+    op = grown_paper_operator("rectangle")
     matrix = op.tangent(op.free_vector(op.reference_positions()))
     monkeypatch.setattr(BandedSolver, "max_band_bytes", 1000)
     with pytest.raises(RuntimeError, match="superlu"):
@@ -146,7 +129,7 @@ class _NoBandProblem:
 def test_auto_takes_the_banded_lu_on_a_narrow_band_only(
     limit, problem_kind, expected, monkeypatch, rng
 ):
-    op = _operator("rectangle")
+    op = grown_paper_operator("rectangle")
     monkeypatch.setattr(AutoSolver, "max_half_bandwidth", limit)
     problem = op if problem_kind == "grid" else _NoBandProblem(op)
     matrix = _matrix(op, symmetric=False, rng=rng)
@@ -161,7 +144,7 @@ def test_auto_takes_the_banded_lu_on_a_narrow_band_only(
 def test_auto_sends_distant_couplings_to_superlu(rng):
     """A coupling of the first and last unknowns (self-contact across a fold) widens the
     band to the whole matrix: SuperLU factorises it, and the solve is right."""
-    op = _operator("rectangle")
+    op = grown_paper_operator("rectangle")
     matrix = op.tangent(op.free_vector(op.reference_positions())).tolil()
     first, last = op.band_ordering[0], op.band_ordering[-1]
     matrix[first, last] = matrix[last, first] = 1e-3 * abs(matrix[first, first])

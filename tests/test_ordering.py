@@ -3,12 +3,11 @@
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from helpers import grown_paper_operator
 
-from gridfold.grids import CORTEX, rectangle_grid
-from gridfold.grids.curved import ellipse_grid, ellipsoid_grid
+from gridfold.grids import rectangle_grid
 from gridfold.mechanics import HyperelasticOperator, LinearSolver, Material, rectangle_conditions
 from gridfold.mechanics.ordering import nested_dissection_nodes
-from gridfold.mechanics.supports import ellipse_conditions, ellipsoid_conditions
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (3, 50), (50, 3), (37, 29), (200, 9)])
@@ -18,27 +17,12 @@ def test_every_node_once(shape, periodic):
     np.testing.assert_array_equal(np.sort(nodes), np.arange(shape[0] * shape[1]))
 
 
-def _operator(kind):
-    if kind == "rectangle":
-        grid = rectangle_grid(length=0.6, core_depth=0.3, cells_per_thickness=3)
-        conditions = rectangle_conditions()
-    elif kind == "ellipse":
-        grid = ellipse_grid(cells_per_thickness=1, inner_radius=0.6)
-        conditions = ellipse_conditions(grid)
-    else:
-        grid = ellipsoid_grid(cells_per_thickness=1, inner_radius=0.6)
-        conditions = ellipsoid_conditions(grid)
-    op = HyperelasticOperator(grid, Material(1.0, 100.0), conditions)
-    op.set_growth(1.0, np.where(grid.cell_material == CORTEX, 1.1, 1.0))
-    return op
-
-
 @pytest.mark.parametrize("kind", ["rectangle", "ellipse", "ellipsoid"])
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_superlu_with_the_grid_ordering_solves_like_its_own(kind, symmetric, rng):
     """The same solution with the nested-dissection permutation as with SuperLU's minimum
     degree, for the symmetric tangent and (read transposed) an unsymmetric matrix."""
-    op = _operator(kind)
+    op = grown_paper_operator(kind)
     u = op.free_vector(op.reference_positions())
     matrix = op.tangent(u)
     if not symmetric:  # an unsymmetric matrix with the same pattern

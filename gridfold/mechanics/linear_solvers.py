@@ -247,9 +247,9 @@ class AutoSolver(LinearSolver):
 
     The band is narrow when the half bandwidth in the band ordering is at most
     :attr:`max_half_bandwidth`. Measured on gridfold's tangents (``benchmarks/linear_solvers.py``,
-    ``docs/linear-solvers.md``): the banded LU takes 0.44-0.6 of SuperLU's time at half
+    ``docs/linear-solvers.md``): the banded LU takes 0.36-0.59 of SuperLU's time at half
     bandwidths 55-87 (the rectangle and the meridian section at 4 and 8 cells across the
-    cortex), 0.8-1.1 at 107 and 1.25 at 155 (the periodic elliptic annulus, numbered
+    cortex), 0.9 at 107 and 1.3 at 155 (the periodic elliptic annulus, numbered
     zigzag). A pattern with distant couplings (self-contact across a fold), and a problem
     without a ``band_ordering`` (the 3D slab), go to SuperLU. The choice depends on the
     pattern only, never on timing, so a run takes the same steps on every machine.
