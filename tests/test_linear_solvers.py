@@ -119,18 +119,20 @@ class _NoBandProblem:
 
 
 @pytest.mark.parametrize(
-    ("limit", "problem_kind", "expected"),
+    ("limit", "max_bytes", "problem_kind", "expected"),
     [
-        (AutoSolver.max_half_bandwidth, "grid", BandedSolver),
-        (3, "grid", SuperLUSolver),  # a band wider than the limit
-        (AutoSolver.max_half_bandwidth, "no band ordering", SuperLUSolver),
+        (AutoSolver.max_half_bandwidth, BandedSolver.max_band_bytes, "grid", BandedSolver),
+        (3, BandedSolver.max_band_bytes, "grid", SuperLUSolver),  # wider than the limit
+        (AutoSolver.max_half_bandwidth, 1000, "grid", SuperLUSolver),  # too large to store
+        (AutoSolver.max_half_bandwidth, BandedSolver.max_band_bytes, "no band", SuperLUSolver),
     ],
 )
 def test_auto_takes_the_banded_lu_on_a_narrow_band_only(
-    limit, problem_kind, expected, monkeypatch, rng
+    limit, max_bytes, problem_kind, expected, monkeypatch, rng
 ):
     op = grown_paper_operator("rectangle")
     monkeypatch.setattr(AutoSolver, "max_half_bandwidth", limit)
+    monkeypatch.setattr(BandedSolver, "max_band_bytes", max_bytes)
     problem = op if problem_kind == "grid" else _NoBandProblem(op)
     matrix = _matrix(op, symmetric=False, rng=rng)
     rhs = rng.standard_normal(op.n_free)

@@ -174,12 +174,18 @@ class BandedSolver(LinearSolver):
     """Largest band storage factorised; a wider band raises (choose ``superlu``)."""
 
     def __init__(self):
-        # (source pattern, ordering, n, kl, ku, flat index of each stored entry in the band)
+        # (source pattern, ordering given, ordering used, kl, ku, flat index of each entry)
         self._pattern = None
         self._factor = None
 
     def ordering_for(self, problem) -> np.ndarray | None:
         return getattr(problem, "band_ordering", None)
+
+    @classmethod
+    def fits(cls, n: int, kl: int, ku: int) -> bool:
+        """Whether the band of an ``n`` x ``n`` matrix with half bandwidths ``kl``, ``ku``
+        fits in :attr:`max_band_bytes`."""
+        return (2 * kl + ku + 1) * n * 8 <= cls.max_band_bytes
 
     def band_layout(self, matrix, ordering=None):
         """``(ordering, kl, ku, index)``: the band ordering used, the half bandwidths of the
@@ -196,8 +202,8 @@ class BandedSolver(LinearSolver):
         rank[ordering] = np.arange(n)
         rows = rank[np.repeat(np.arange(n), np.diff(matrix.indptr))]
         cols = rank[matrix.indices]
-        kl = max(int(np.max(rows - cols, initial=0)), 0)
-        ku = max(int(np.max(cols - rows, initial=0)), 0)
+        kl = int(np.max(rows - cols, initial=0))
+        ku = int(np.max(cols - rows, initial=0))
         ldab = 2 * kl + ku + 1
         index = cols * ldab + (kl + ku + rows - cols)
         self._pattern = (
@@ -215,7 +221,7 @@ class BandedSolver(LinearSolver):
         perm, kl, ku, index = self.band_layout(matrix, ordering)
         n = matrix.shape[0]
         ldab = 2 * kl + ku + 1
-        if ldab * n * 8 > self.max_band_bytes:
+        if not self.fits(n, kl, ku):
             msg = (
                 f"the band of this matrix (half bandwidths {kl}, {ku}, n = {n}) needs "
                 f"{ldab * n * 8 / 2**30:.1f} GiB; use linear_solver 'superlu' or 'auto'"
@@ -250,8 +256,9 @@ class AutoSolver(LinearSolver):
     ``docs/linear-solvers.md``): the banded LU takes 0.36-0.59 of SuperLU's time at half
     bandwidths 55-87 (the rectangle and the meridian section at 4 and 8 cells across the
     cortex), 0.9 at 107 and 1.3 at 155 (the periodic elliptic annulus, numbered
-    zigzag). A pattern with distant couplings (self-contact across a fold), and a problem
-    without a ``band_ordering`` (the 3D slab), go to SuperLU. The choice depends on the
+    zigzag). A pattern with distant couplings (self-contact across a fold), a band too
+    large to store (:meth:`BandedSolver.fits`) and a problem without a ``band_ordering``
+    (the 3D slab) go to SuperLU. The choice depends on the
     pattern only, never on timing, so a run takes the same steps on every machine.
     """
 
@@ -275,6 +282,7 @@ class AutoSolver(LinearSolver):
         if band is not None:
             _, kl, ku, _ = self._banded.band_layout(matrix, band)
             narrow = max(kl, ku) <= self.max_half_bandwidth
+            narrow = narrow and self._banded.fits(matrix.shape[0], kl, ku)
         self.chosen = self._banded if narrow else self._superlu
         self.chosen.factorize(matrix, symmetric, band if narrow else nested)
 
