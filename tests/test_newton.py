@@ -69,15 +69,17 @@ def test_linear_solver_registry():
         LinearSolver.from_name("umfpack")
 
 
-@pytest.mark.parametrize("name", ["superlu", "pardiso"])
-def test_linear_solvers_solve_the_tangent(name, rng):
+@pytest.mark.parametrize("name", ["auto", "banded", "superlu", "pardiso"])
+@pytest.mark.parametrize("with_ordering", [True, False])
+def test_linear_solvers_solve_the_tangent(name, with_ordering, rng):
+    """Every direct solver, with the ordering it asks of the problem and with none."""
     if not LinearSolver._registry[name].available():
         pytest.skip(f"{name} not installed")
     op = _grown_rectangle()
     u = op.free_vector(op.grid.node_positions)
     matrix = op.tangent(u)
     solver = LinearSolver.from_name(name)
-    solver.factorize(matrix)
+    solver.factorize(matrix, ordering=solver.ordering_for(op) if with_ordering else None)
     rhs = rng.standard_normal(op.n_free)
     x = solver.solve(rhs)
     assert np.linalg.norm(matrix @ x - rhs) <= 1e-8 * np.linalg.norm(rhs)
