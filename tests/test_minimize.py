@@ -68,3 +68,18 @@ def test_minimizer_at_a_minimum_returns_it():
     u_min, report = EnergyMinimizer(residual_tol=1e-10).minimize(op, u_eq)
     assert report.converged and report.indefinite_iterations == 0
     np.testing.assert_allclose(u_min, u_eq, atol=1e-12)
+
+
+@pytest.mark.parametrize("strain", [0.03, 0.05])
+def test_minimizer_from_a_saddle_takes_the_same_route_every_time(strain):
+    """Two minimisations from the same saddle are bit-identical: the negative mode they
+    descend along is computed from a fixed ARPACK start (SciPy's own start is random on
+    every call, which made runs with snap steps differ from run to run)."""
+    op, u_affine = compressed_strip(strain)
+    u_saddle, _ = NewtonSolver(residual_tol=1e-10).solve(op, u_affine)
+    runs = [EnergyMinimizer(residual_tol=1e-10).minimize(op, u_saddle) for _ in range(2)]
+    (u_first, first), (u_second, second) = runs
+    assert first.indefinite_iterations >= 1  # the mode was computed
+    assert first.smallest_eigenvalues == second.smallest_eigenvalues
+    assert first.iterations == second.iterations
+    np.testing.assert_array_equal(u_first, u_second)

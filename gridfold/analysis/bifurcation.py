@@ -34,6 +34,7 @@ from scipy.optimize import minimize_scalar
 from ..grids import MaterialGrid
 from ..growth import StressDrivenGrowth
 from ..mechanics import HyperelasticOperator
+from ..mechanics.eigen import arpack_start_vector
 from .surface import surface_coordinate, surface_deflection
 from .surface_spectrum import measure_surface_pattern
 
@@ -154,6 +155,7 @@ def spectrum(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> Spectru
         OPinv=inverse,
         ncv=min(n - 1, max(2 * count + 1, 20)),
         tol=1e-10,
+        v0=arpack_start_vector(n),
     )
     modes = []
     for k in np.argsort(values):

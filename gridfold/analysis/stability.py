@@ -15,6 +15,7 @@ import scipy.sparse.linalg as spla
 
 from ..grids import MaterialGrid
 from ..mechanics import HyperelasticOperator
+from ..mechanics.eigen import arpack_start_vector
 from .surface import surface_coordinate, surface_deflection
 
 
@@ -46,7 +47,9 @@ def smallest_eigenpair(op: HyperelasticOperator, u: np.ndarray, count: int = 6) 
     # a tiny negative shift keeps K - sigma I non-singular at the crossing itself
     sigma = -1e-8 * abs(matrix.diagonal()).max()
     count = max(1, min(count, matrix.shape[0] - 2))
-    values, vectors = spla.eigsh(matrix, k=count, sigma=sigma, which="LM")
+    values, vectors = spla.eigsh(
+        matrix, k=count, sigma=sigma, which="LM", v0=arpack_start_vector(matrix.shape[0])
+    )
     k = int(np.argmin(values))
     mode = np.zeros(op.grid.n_nodes * 2)
     mode[op.dofs.free_mask] = vectors[:, k]

@@ -39,6 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .eigen import arpack_start_vector
 from .newton import ConvergenceError, NewtonReport
 
 
@@ -254,6 +255,7 @@ class EnergyMinimizer:
                 OPinv=operator,
                 tol=1e-6,
                 maxiter=200,
+                v0=arpack_start_vector(matrix.shape[0]),
             )
         except spla.ArpackNoConvergence as err:
             if not len(err.eigenvalues):
