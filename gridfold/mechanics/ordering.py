@@ -8,7 +8,7 @@ grids (``benchmarks/newton.py``). A periodic axis is first cut twice (at 0 and h
 round), which opens the ring into two boxes.
 
 The band ordering numbers the nodes line by line across the grid's shorter axis, so that a
-bilinear cell couples unknowns at most two lines apart: on the thin, long grids of the
+bilinear cell couples unknowns of adjacent lines only: on the thin, long grids of the
 paper's scenes (a few dozen nodes through the depth, hundreds along the surface) LAPACK's
 banded LU then factorises faster than SuperLU in nested dissection
 (:class:`~gridfold.mechanics.linear_solvers.BandedSolver`). A periodic axis is numbered
