@@ -68,6 +68,42 @@ def test_run_writes_summary_and_fields(tmp_path, capsys):
     assert str(out) in capsys.readouterr().out
 
 
+# ``gridfold run`` in a fresh process, saying how many figure workers it forked
+_COUNTING_RUN = """
+import sys
+import gridfold.cli
+from gridfold.runs import scene_run
+
+class Counted(scene_run.FigureWorkers):
+    def __init__(self, n):
+        super().__init__(n)
+        print("figure workers:", self.n_workers, file=sys.stderr)
+
+scene_run.FigureWorkers = Counted
+sys.exit(gridfold.cli.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="forks two workers")
+def test_figures_drawn_by_workers_are_those_drawn_in_the_run(tmp_path):
+    """``gridfold run`` (a fresh process: its figures drawn by two forked workers) and the
+    same run with ``GRIDFOLD_FIGURE_WORKERS=0`` (drawn in its process) write the same
+    figures."""
+    argv = [*TINY, *SHORT, "--set", "output.figures=true", "--set", "run.snapshots=[0.005]"]
+    figures = {}
+    for workers in ("2", "0"):
+        out = tmp_path / f"workers{workers}"
+        env = {**ENV, "GRIDFOLD_FIGURE_WORKERS": workers}
+        command = [sys.executable, "-c", _COUNTING_RUN, "run", "--out", str(out), *argv]
+        done = subprocess.run(command, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        assert f"figure workers: {workers}" in done.stderr
+        figures[workers] = {p.name: p.read_bytes() for p in sorted(out.glob("*.png"))}
+    names = ["panels.png", "panels_tau0.005.png", "surface_profiles.png"]
+    assert sorted(figures["2"]) == names
+    assert figures["2"] == figures["0"]
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [

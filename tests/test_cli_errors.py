@@ -238,3 +238,12 @@ def test_stability_command_errors_are_one_line(tmp_path, capsys, overrides, caus
     argv += [item for o in overrides for item in ("--set", o)]
     assert main(argv) == 2
     assert cause in _one_error_line(capsys)
+
+
+@pytest.mark.parametrize("value", ["two", "-1"])
+def test_a_bad_figure_workers_variable_is_one_line(tmp_path, capsys, monkeypatch, value):
+    monkeypatch.setenv("GRIDFOLD_FIGURE_WORKERS", value)
+    assert main(["run", "--out", str(tmp_path / "run"), *TINY]) == 2
+    line = _one_error_line(capsys)
+    assert f"GRIDFOLD_FIGURE_WORKERS='{value}'" in line and "whole number" in line
+    assert not (tmp_path / "run").exists()

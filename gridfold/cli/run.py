@@ -11,6 +11,7 @@ from .._version import __version__
 from ..io.checkpoint import Checkpoint, CheckpointMismatchError
 from ..io.writable import output_folder_problem
 from ..runs.api import run
+from ..runs.figure_workers import workers_limit
 from ..runs.folder import RunFolderError
 from ..runs.lock import FolderLockedError
 from ..runs.scene_run import stored_times
@@ -53,6 +54,10 @@ def run_command(args: argparse.Namespace) -> int:
         check_memory(size, available)
         build_setup(scene)  # a scene that cannot be built fails here, before any output
     except SceneError as err:
+        return fail(str(err))
+    try:
+        workers_limit()
+    except ValueError as err:  # the environment's GRIDFOLD_FIGURE_WORKERS
         return fail(str(err))
     problem = output_folder_problem(out)
     if problem is not None:

@@ -21,6 +21,7 @@ from ..simulation import GrowthSetup, RunResult, RunSettings, run_growth
 from ..simulation.interrupts import interrupt_name, sigterm_as_interrupt
 from ..simulation.runner import checkpoint_records
 from ..theory import predict
+from .figure_workers import FigureWorkers, worker_count
 from .folder import (
     SUMMARY_FILE,
     RunFolderError,
@@ -124,7 +125,8 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         if summary is not None and not summary.get("stopped_by_budget"):
             written = []
             if not summary.get("outputs_complete", True):
-                written = _outputs_and_summary(scene, setup, out, summary)
+                with FigureWorkers(worker_count(_figure_count(scene, setup))) as workers:
+                    written = _outputs_and_summary(scene, setup, out, summary, workers)
             return summary, None, setup, written
         resume = _has_progress(out)
         if resume:  # refuse another run's checkpoint before announcing anything
@@ -136,20 +138,23 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         write_text_atomic(out / "scene.toml", scene.to_toml())
     if announce is not None:
         announce(setup, settings)
-    try:
-        result = run_growth(
-            setup, settings, out, resume=resume, scene_hash=scene_hash(scene.to_dict())
-        )
-        summary = summarize(scene, setup, result)
-    except KeyboardInterrupt as err:  # before or after the stepping: still resumable
-        write_json_atomic(out / SUMMARY_FILE, interrupted_summary(scene, out, err))
-        raise
-    written = []
-    if result.interrupted:
-        summary["outputs_complete"] = False
-        write_json_atomic(out / SUMMARY_FILE, summary)
-    else:  # a failed run ends fields.h5 with its last converged state (none on its first step)
-        written = _outputs_and_summary(scene, setup, out, summary)
+    # forked before the stepping, so that they import matplotlib while it runs
+    with FigureWorkers(worker_count(_figure_count(scene, setup))) as workers:
+        try:
+            result = run_growth(
+                setup, settings, out, resume=resume, scene_hash=scene_hash(scene.to_dict())
+            )
+            summary = summarize(scene, setup, result)
+        except KeyboardInterrupt as err:  # before or after the stepping: still resumable
+            write_json_atomic(out / SUMMARY_FILE, interrupted_summary(scene, out, err))
+            raise
+        written = []
+        if result.interrupted:
+            summary["outputs_complete"] = False
+            write_json_atomic(out / SUMMARY_FILE, summary)
+        else:  # a failed run ends fields.h5 with its last converged state (none if it
+            # failed on its first step)
+            written = _outputs_and_summary(scene, setup, out, summary, workers)
     return summary, result, setup, written
 
 
@@ -173,7 +178,9 @@ def _has_progress(out: Path) -> bool:
     return False
 
 
-def _outputs_and_summary(scene, setup: GrowthSetup, out: Path, summary: dict) -> list[Path]:
+def _outputs_and_summary(
+    scene, setup: GrowthSetup, out: Path, summary: dict, workers: FigureWorkers
+) -> list[Path]:
     """``summary.json`` saying the outputs are pending, the outputs, then ``summary.json``
     saying they are complete (a kill in between leaves a run whose resume writes them)."""
     pending = scene.output.paraview or scene.output.figures or scene.output.animation
@@ -182,7 +189,7 @@ def _outputs_and_summary(scene, setup: GrowthSetup, out: Path, summary: dict) ->
     write_json_atomic(out / SUMMARY_FILE, summary)
     if not pending:
         return []
-    written = write_outputs(scene, setup, out)
+    written = write_outputs(scene, setup, out, workers)
     summary["outputs_complete"] = True
     write_json_atomic(out / SUMMARY_FILE, summary)
     return written
@@ -308,8 +315,38 @@ def last_stress(out_dir) -> dict | None:
     return stored.stress(len(stored) - 1) if len(stored) else None
 
 
-def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
-    """The optional outputs the scene asks for (ParaView, figures, animation)."""
+def _figure_count(scene, setup: GrowthSetup) -> int:
+    """The figures :func:`write_outputs` draws on a plane grid at most (0 on the slab, whose
+    figures :func:`~gridfold.runs.slab_outputs.write_slab_outputs` draws)."""
+    if not scene.output.figures or setup.grid.dimension == 3:
+        return 0
+    return len(scene.run.snapshots) + 2 + int(setup.grid.axisymmetric)
+
+
+def _draw_panels(out: Path, grid, tau: float | None, path: Path) -> Path:
+    plots.plot_panels(out, grid, tau=tau, path=path)
+    return path
+
+
+def _draw_profiles(out: Path, grid, path: Path) -> Path:
+    plots.plot_surface_profiles(out, grid, path)
+    return path
+
+
+def _draw_section(out: Path, grid, description: str, path: Path) -> Path:
+    """The whole section and the revolved body of an axisymmetric run (figs 8-11)."""
+    rows = [plots.Row(out, grid, description[:40])]
+    plots.plot_figure_rows(rows, ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"], path)
+    return path
+
+
+def write_outputs(
+    scene, setup: GrowthSetup, out, workers: FigureWorkers | None = None
+) -> list[Path]:
+    """The optional outputs the scene asks for (ParaView, figures, animation).
+
+    The figures go to ``workers`` (drawn in parallel while the ParaView files are written)
+    or, with none, are drawn here."""
     out = Path(out)
     missing = unreached_snapshots(scene, out)
     # the stored snapshots (a tau the run did not reach is not drawn) and the last state
@@ -319,22 +356,16 @@ def write_outputs(scene, setup: GrowthSetup, out) -> list[Path]:
     ]
     if setup.grid.dimension == 3:
         return write_slab_outputs(scene, setup, out, figure_times)
-    written = []
-    if scene.output.paraview:
-        written.append(write_paraview(out, setup.grid))
-    if scene.output.figures:
+    workers = FigureWorkers(0) if workers is None else workers
+    if scene.output.figures:  # the panels first: they take longest
         for tau, suffix in figure_times:
-            path = out / f"panels{suffix}.png"
-            plots.plot_panels(out, setup.grid, tau=tau, path=path)
-            written.append(path)
-        plots.plot_surface_profiles(out, setup.grid, out / "surface_profiles.png")
-        written.append(out / "surface_profiles.png")
-        if setup.grid.axisymmetric:  # the whole section and the revolved body (figs 8-11)
-            path = out / "surface_3d.png"
-            columns = ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"]
-            rows = [plots.Row(out, setup.grid, scene.meta.description[:40])]
-            plots.plot_figure_rows(rows, columns, path)
-            written.append(path)
+            workers.submit(_draw_panels, out, setup.grid, tau, out / f"panels{suffix}.png")
+        workers.submit(_draw_profiles, out, setup.grid, out / "surface_profiles.png")
+        if setup.grid.axisymmetric:
+            description = scene.meta.description
+            workers.submit(_draw_section, out, setup.grid, description, out / "surface_3d.png")
+    written = [write_paraview(out, setup.grid)] if scene.output.paraview else []
+    written += workers.wait()
     if scene.output.animation:
         written.append(plots.animate(out, setup.grid, out / "folding.gif"))
     return written
