@@ -207,3 +207,34 @@ def test_no_figures_no_workers(monkeypatch):
     monkeypatch.setattr(figure_workers, "fork_is_safe", lambda: True)
     monkeypatch.delenv(WORKERS_VARIABLE, raising=False)
     assert worker_count(0) == 0
+
+
+def _slow_write(path, seconds):
+    time.sleep(seconds)
+    path.write_text("done")
+    return path
+
+
+@needs_fork
+def test_closing_lets_a_running_job_finish_its_file(tmp_path):
+    """A run stopped while a snapshot is drawn: the figure is finished, then the worker ends."""
+    path = tmp_path / "figure.txt"
+    with FigureWorkers(1) as workers:
+        workers.submit(_pid, None)
+        (pid,) = workers.wait()
+        workers.submit(_slow_write, path, 0.3)
+    assert path.read_text() == "done"
+    assert not _alive(pid)
+
+
+@needs_fork
+def test_closing_kills_a_job_past_the_timeout(tmp_path, monkeypatch):
+    monkeypatch.setattr(FigureWorkers, "close_timeout", 0.2)
+    with FigureWorkers(1) as workers:
+        workers.submit(_pid, None)
+        (pid,) = workers.wait()
+        workers.submit(_slow_write, tmp_path / "never.txt", 30.0)
+        start = time.monotonic()
+    assert time.monotonic() - start < 5.0
+    assert not _alive(pid)
+    assert not (tmp_path / "never.txt").exists()

@@ -1,19 +1,21 @@
 """Figures drawn by forked worker processes, so that they cost the run little wall time.
 
-A run's figures (the panels of each snapshot, the surface profiles) are drawn from
-``fields.h5`` after the last step, and drawing them in the run's process puts the import of
+A run's figures (the panels of each snapshot and of the end, the surface profiles) are drawn
+from ``fields.h5``; drawn in the run's process after the last step, they put the import of
 matplotlib (about 0.3 s) and every figure (0.1-0.3 s each) on the run's wall time one after
 the other: about 20 % of the default run. :class:`FigureWorkers` forks its workers before the
-stepping starts: each imports matplotlib while the run steps, at the lowest priority (the
-stepping uses about 1.5 of the 2 cores, so they mostly take what it leaves), and the figures
-are then drawn in parallel, one per worker at a time. The figures are the same, byte for
-byte, as those drawn in the run's process (``tests/test_figure_workers.py``).
+stepping starts. Each imports matplotlib while the run steps, at the lowest priority (the
+stepping uses about 1.5 of the 2 cores, so they mostly take what it leaves); a snapshot's
+panels are drawn as soon as ``fields.h5`` holds it, and the figures of the end in parallel,
+one per worker at a time. The figures are the same, byte for byte, as those drawn in the
+run's process (``tests/test_cli.py``, ``tests/test_figure_workers.py``).
 
 Workers are forked only where that is safe and pays: on a POSIX system with ``fork``, from a
 process with a single thread (a process that has started the Numba or BLAS thread pools, a
 dask worker, a test session draws in its own process instead) and at least 2 usable cores.
-A worker ignores Ctrl-C (the run handles it and closes the workers) and ends when the run's
-end of its pipe closes, so a run killed by SIGKILL leaves no worker behind.
+A worker ignores Ctrl-C (the run handles it, then lets the figure being drawn finish) and
+ends when the run's end of its pipe closes, so a run killed by SIGKILL leaves no worker
+behind.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import gc
 import multiprocessing
 import os
 import signal
+import time
 import traceback
 from collections.abc import Callable
 from multiprocessing.connection import Connection, wait
@@ -133,13 +136,16 @@ class FigureWorkers:
     Use as a context manager: :meth:`submit` hands a job (a module-level function and its
     picklable arguments) to a free worker at once, or queues it; :meth:`wait` returns the
     results of every job submitted, in submission order; leaving the context ends the
-    workers. With no worker, the jobs run in this process at :meth:`wait`.
+    workers (:meth:`close`). With no worker, the jobs run in this process at :meth:`wait`.
 
     Parameters
     ----------
     n : int
         Workers to fork (:func:`worker_count` says how many are worth it; 0 forks none).
     """
+
+    close_timeout: float = 30.0
+    """Seconds :meth:`close` waits for the workers to end before it kills them."""
 
     def __init__(self, n: int):
         self._workers: list[tuple[multiprocessing.Process, Connection, Connection]] = []
@@ -227,12 +233,17 @@ class FigureWorkers:
         return results
 
     def close(self) -> None:
-        """End the workers at once (a job still running is cut short)."""
-        for process, job_write, result_read in self._workers:
-            job_write.close()
+        """End the workers: a job still running (a run stopped while a snapshot is drawn)
+        finishes its file first, for up to :attr:`close_timeout` seconds."""
+        for _, job_write, result_read in self._workers:
+            job_write.close()  # EOF once the worker is back in its loop
             result_read.close()
-            process.kill()  # SIGKILL: no handler, nothing printed, at any point of its start
-            process.join()
+        deadline = time.monotonic() + self.close_timeout
+        for process, _, _ in self._workers:
+            process.join(timeout=max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()  # SIGKILL: no handler, nothing printed
+                process.join()
         if self._workers:
             gc.unfreeze()
         self._workers, self._free, self._busy, self._pending = [], [], {}, []

@@ -138,11 +138,24 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         write_text_atomic(out / "scene.toml", scene.to_toml())
     if announce is not None:
         announce(setup, settings)
-    # forked before the stepping, so that they import matplotlib while it runs
+    # forked before the stepping, so that they import matplotlib while it runs and draw
+    # each snapshot as soon as it is stored
     with FigureWorkers(worker_count(_figure_count(scene, setup))) as workers:
+        drawn: list[float] = []  # the snapshots whose panels are drawn while stepping
+
+        def draw_snapshot(tau: float) -> None:
+            if workers.n_workers and scene.output.figures:
+                workers.submit(_draw_panels, out, setup.grid, tau, _panels_path(out, tau))
+                drawn.append(tau)
+
         try:
             result = run_growth(
-                setup, settings, out, resume=resume, scene_hash=scene_hash(scene.to_dict())
+                setup,
+                settings,
+                out,
+                resume=resume,
+                scene_hash=scene_hash(scene.to_dict()),
+                on_snapshot=draw_snapshot,
             )
             summary = summarize(scene, setup, result)
         except KeyboardInterrupt as err:  # before or after the stepping: still resumable
@@ -154,7 +167,7 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
             write_json_atomic(out / SUMMARY_FILE, summary)
         else:  # a failed run ends fields.h5 with its last converged state (none if it
             # failed on its first step)
-            written = _outputs_and_summary(scene, setup, out, summary, workers)
+            written = _outputs_and_summary(scene, setup, out, summary, workers, drawn)
     return summary, result, setup, written
 
 
@@ -179,7 +192,7 @@ def _has_progress(out: Path) -> bool:
 
 
 def _outputs_and_summary(
-    scene, setup: GrowthSetup, out: Path, summary: dict, workers: FigureWorkers
+    scene, setup: GrowthSetup, out: Path, summary: dict, workers: FigureWorkers, drawn=()
 ) -> list[Path]:
     """``summary.json`` saying the outputs are pending, the outputs, then ``summary.json``
     saying they are complete (a kill in between leaves a run whose resume writes them)."""
@@ -189,7 +202,7 @@ def _outputs_and_summary(
     write_json_atomic(out / SUMMARY_FILE, summary)
     if not pending:
         return []
-    written = write_outputs(scene, setup, out, workers)
+    written = write_outputs(scene, setup, out, workers, drawn)
     summary["outputs_complete"] = True
     write_json_atomic(out / SUMMARY_FILE, summary)
     return written
@@ -340,13 +353,18 @@ def _draw_section(out: Path, grid, description: str, path: Path) -> Path:
     return path
 
 
+def _panels_path(out: Path, tau: float | None) -> Path:
+    return out / ("panels.png" if tau is None else f"panels_tau{tau:g}.png")
+
+
 def write_outputs(
-    scene, setup: GrowthSetup, out, workers: FigureWorkers | None = None
+    scene, setup: GrowthSetup, out, workers: FigureWorkers | None = None, drawn=()
 ) -> list[Path]:
     """The optional outputs the scene asks for (ParaView, figures, animation).
 
     The figures go to ``workers`` (drawn in parallel while the ParaView files are written)
-    or, with none, are drawn here."""
+    or, with none, are drawn here; the panels of the snapshots in ``drawn`` were submitted
+    to ``workers`` while the run stepped (their paths come with the others)."""
     out = Path(out)
     missing = unreached_snapshots(scene, out)
     # the stored snapshots (a tau the run did not reach is not drawn) and the last state
@@ -354,12 +372,13 @@ def write_outputs(
         (tau, "" if tau is None else f"_tau{tau:g}")
         for tau in (*(t for t in scene.run.snapshots if t not in missing), None)
     ]
+    figure_times = [(tau, suffix) for tau, suffix in figure_times if tau not in drawn]
     if setup.grid.dimension == 3:
         return write_slab_outputs(scene, setup, out, figure_times)
     workers = FigureWorkers(0) if workers is None else workers
     if scene.output.figures:  # the panels first: they take longest
-        for tau, suffix in figure_times:
-            workers.submit(_draw_panels, out, setup.grid, tau, out / f"panels{suffix}.png")
+        for tau, _ in figure_times:
+            workers.submit(_draw_panels, out, setup.grid, tau, _panels_path(out, tau))
         workers.submit(_draw_profiles, out, setup.grid, out / "surface_profiles.png")
         if setup.grid.axisymmetric:
             description = scene.meta.description

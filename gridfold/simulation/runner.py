@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -317,6 +318,7 @@ def run_growth(
     resume: bool = False,
     onset_threshold: float = 0.1,
     scene_hash: str | None = None,
+    on_snapshot: Callable[[float], None] | None = None,
 ) -> RunResult:
     """Integrate the growth of ``setup`` and write ``fields.h5``, ``history.json``,
     ``checkpoint.npz`` into ``out_dir``.
@@ -333,6 +335,9 @@ def run_growth(
     with the grid shape and the gridfold version, and a resume with another one, or other
     settings, raises :class:`~gridfold.io.checkpoint.CheckpointMismatchError`.
 
+    ``on_snapshot(tau)`` is called once ``fields.h5`` holds the snapshot at ``tau``, one of
+    ``settings.snapshots`` (not for the final state), e.g. to draw it while the run goes on.
+
     Returns
     -------
     RunResult
@@ -342,11 +347,20 @@ def run_growth(
     """
     with sigterm_as_interrupt() as signals:
         return _run_growth(
-            setup, settings, Path(out_dir), resume, onset_threshold, scene_hash, signals
+            setup,
+            settings,
+            Path(out_dir),
+            resume,
+            onset_threshold,
+            scene_hash,
+            signals,
+            on_snapshot,
         )
 
 
-def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, signals):
+def _run_growth(
+    setup, settings, out_dir, resume, onset_threshold, scene_hash, signals, on_snapshot
+):
     out_dir.mkdir(parents=True, exist_ok=True)
     start, cpu_start = time.perf_counter(), time.process_time()
     model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
@@ -411,6 +425,9 @@ def _run_growth(setup, settings, out_dir, resume, onset_threshold, scene_hash, s
         writer.add(
             t, growth_r, growth_t, eq.op.stress(positions), positions - setup.grid.node_positions
         )
+        snapshot = next((s for s in settings.snapshots if at_time(t, s)), None)
+        if on_snapshot is not None and snapshot is not None:
+            on_snapshot(snapshot)
 
     if checkpoint is not None and snapshot_due(settings.snapshots, writer.times, tau_start):
         store(state, tau_start)
