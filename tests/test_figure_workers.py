@@ -238,3 +238,20 @@ def test_closing_kills_a_job_past_the_timeout(tmp_path, monkeypatch):
     assert time.monotonic() - start < 5.0
     assert not _alive(pid)
     assert not (tmp_path / "never.txt").exists()
+
+
+@needs_fork
+def test_a_worker_killed_while_idle_is_reported_and_the_other_takes_its_jobs():
+    with FigureWorkers(2) as workers:
+        workers.submit(_pid, None)
+        workers.submit(_pid, None)
+        pids = workers.wait()
+        os.kill(pids[0], signal.SIGKILL)
+        while _alive(pids[0]):
+            time.sleep(0.01)
+        for _ in range(4):
+            workers.submit(_pid, None)  # does not raise: the dead worker's pipe is closed
+        with pytest.raises(FigureWorkerError, match="a worker ended"):
+            workers.wait()
+        workers.submit(_pid, None)
+        assert workers.wait() == [pids[1]]

@@ -185,9 +185,15 @@ class FigureWorkers:
 
     def _dispatch(self) -> None:
         while self._pending and self._free:
-            k, job = self._pending.pop(0)
+            k, job = self._pending[0]
             worker = self._free.pop()
-            worker[1].send(job)
+            try:
+                worker[1].send(job)
+            except OSError:  # the worker died while idle: the job goes to another
+                worker[0].join(timeout=1.0)
+                self._failures.append(f"a worker ended (exit code {worker[0].exitcode})")
+                continue
+            self._pending.pop(0)
             self._busy[worker[2]] = k
 
     def _collect(self) -> None:
