@@ -111,6 +111,34 @@ def test_barrier_derivatives_match_central_differences(kind, gap_over_dhat, rng)
     np.testing.assert_allclose(hessian, hessian.T, rtol=0, atol=1e-12 * scale_h)
 
 
+@pytest.mark.parametrize("kind", ["rectangle", "ellipse"])
+def test_contact_terms_are_the_same_to_the_last_bit_every_time(kind, rng):
+    """ipctk's threaded broad phase returns the pairs in an order that changes from call to
+    call (27 orders in 30 builds of 6 372 pairs, measured); the energy, gradient and Hessian
+    are summed in a canonical order of the pairs instead, so that a run with contact takes
+    the same steps every time."""
+    if kind == "rectangle":
+        grid = rectangle_grid(8.0, 0.1, 0.05, cells_per_thickness=2)
+    else:
+        grid = ellipse_grid(3.0, 2.5, 0.05, cells_per_thickness=1)
+    dofs = DofMap.from_conditions(grid, GRIDS[kind][1](grid))
+    contact = SurfaceContact(grid, dofs, 2.5)
+    positions = grid.node_positions.copy()
+    positions[contact.nodes] = hairpin(contact, 0.5 * contact.dhat, rng)
+    results = []
+    for _ in range(12):
+        residual = np.zeros(dofs.n_free)
+        energy = contact.evaluate(positions, residual, want_hess=True)
+        hessian = contact.hessian
+        results.append((energy, residual, hessian.indptr, hessian.indices, hessian.data))
+    assert contact.n_pairs > 200
+    first = results[0]
+    for other in results[1:]:
+        assert other[0] == first[0]
+        for a, b in zip(first[1:], other[1:], strict=True):
+            assert np.array_equal(a, b)
+
+
 @pytest.mark.parametrize("kind", ["rectangle", "ellipse", "ellipsoid"])
 def test_no_active_pair_changes_nothing(kind, rng):
     """Far from contact the contact term is exactly zero: energy, residual and tangent equal

@@ -196,11 +196,15 @@ class SurfaceContact:
             return 0.0
         want_grad = residual is not None and residual.size > 0
         edges, faces = self.mesh.edges, self.mesh.faces
+        # ipctk's threaded broad phase returns the pairs in an order that changes from call
+        # to call: sum in the order of their vertex ids, so the sums are the same to the
+        # last bit every time (tests/test_contact.py)
+        pair_ids = [tuple(collisions[k].vertex_ids(edges, faces)) for k in range(self.n_pairs)]
         energy = 0.0
         rows, cols, vals = [], [], []
-        for k in range(self.n_pairs):
+        for k in sorted(range(self.n_pairs), key=pair_ids.__getitem__):
             collision = collisions[k]  # a view into ``collisions``: must not outlive it
-            ids = np.asarray(collision.vertex_ids(edges, faces))
+            ids = np.asarray(pair_ids[k])
             ids = ids[ids >= 0]
             local = collision.dof(vertices, edges, faces)
             weight = float(self.vertex_weights[ids].mean())
