@@ -1,6 +1,7 @@
 """Self-contact of the free surface (gridfold.mechanics.contact): barrier derivatives, CCD,
 non-penetration under load and under growth, and zero cost without active pairs."""
 
+import ipctk
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -113,24 +114,30 @@ def test_barrier_derivatives_match_central_differences(kind, gap_over_dhat, rng)
 
 @pytest.mark.parametrize("kind", ["rectangle", "ellipse"])
 def test_contact_terms_are_the_same_to_the_last_bit_every_time(kind, rng):
-    """ipctk's threaded broad phase returns the pairs in an order that changes from call to
-    call (27 orders in 30 builds of 6 372 pairs, measured); the energy, gradient and Hessian
-    are summed in a canonical order of the pairs instead, so that a run with contact takes
-    the same steps every time."""
+    """ipctk's broad phase on two threads returns the pairs in an order that changes from
+    call to call (27 orders in 30 builds of 6 372 pairs, measured); the energy, gradient and
+    Hessian are summed in a canonical order of the pairs, so they do not depend on it.
+    (SurfaceContact also puts ipctk on one thread: its other threaded queries differed at
+    round-off between two fig10_row2 runs.)"""
     if kind == "rectangle":
         grid = rectangle_grid(8.0, 0.1, 0.05, cells_per_thickness=2)
     else:
         grid = ellipse_grid(3.0, 2.5, 0.05, cells_per_thickness=1)
     dofs = DofMap.from_conditions(grid, GRIDS[kind][1](grid))
     contact = SurfaceContact(grid, dofs, 2.5)
+    assert ipctk.get_num_threads() == 1  # what makes whole runs bit-reproducible
+    ipctk.set_num_threads(2)  # the pair order then changes from call to call
     positions = grid.node_positions.copy()
     positions[contact.nodes] = hairpin(contact, 0.5 * contact.dhat, rng)
     results = []
-    for _ in range(12):
-        residual = np.zeros(dofs.n_free)
-        energy = contact.evaluate(positions, residual, want_hess=True)
-        hessian = contact.hessian
-        results.append((energy, residual, hessian.indptr, hessian.indices, hessian.data))
+    try:
+        for _ in range(12):
+            residual = np.zeros(dofs.n_free)
+            energy = contact.evaluate(positions, residual, want_hess=True)
+            hessian = contact.hessian
+            results.append((energy, residual, hessian.indptr, hessian.indices, hessian.data))
+    finally:
+        ipctk.set_num_threads(1)
     assert contact.n_pairs > 200
     first = results[0]
     for other in results[1:]:

@@ -138,6 +138,11 @@ class SurfaceContact:
         parameters: ContactParameters | None = None,
     ):
         self.parameters = parameters or ContactParameters()
+        # ipctk's threaded queries differ at round-off from call to call, so a run with a
+        # snap could take another route each time (fig10_row2: fields.h5 differed at 1e-10
+        # between two runs); on one thread two runs are bit-identical, and its work on a
+        # polyline of a few thousand vertices is cheap
+        ipctk.set_num_threads(1)
         nodes, edges, weights, offset = [], [], [], 0
         for line, closed in boundary_polylines(grid, self.parameters.cavity):
             n = len(line)
@@ -196,9 +201,9 @@ class SurfaceContact:
             return 0.0
         want_grad = residual is not None and residual.size > 0
         edges, faces = self.mesh.edges, self.mesh.faces
-        # ipctk's threaded broad phase returns the pairs in an order that changes from call
-        # to call: sum in the order of their vertex ids, so the sums are the same to the
-        # last bit every time (tests/test_contact.py)
+        # ipctk's broad phase on several threads returns the pairs in an order that changes
+        # from call to call: sum in the order of their vertex ids, so the sums do not
+        # depend on ipctk's thread count (tests/test_contact.py)
         pair_ids = [tuple(collisions[k].vertex_ids(edges, faces)) for k in range(self.n_pairs)]
         energy = 0.0
         rows, cols, vals = [], [], []
