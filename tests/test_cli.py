@@ -75,8 +75,8 @@ import gridfold.cli
 from gridfold.runs import scene_run
 
 class Counted(scene_run.FigureWorkers):
-    def __init__(self, n):
-        super().__init__(n)
+    def __init__(self, n, context=None):
+        super().__init__(n, context)
         print("figure workers:", self.n_workers, file=sys.stderr)
 
 scene_run.FigureWorkers = Counted

@@ -24,38 +24,43 @@ needs_fork = pytest.mark.skipif(
 )
 
 
-def _panels(run_dir, grid, tau, path):
+# jobs: their first argument is the workers' context (the grid of a run)
+def _panels(grid, run_dir, tau, path):
     plot_panels(run_dir, grid, tau=tau, path=path)
     return path
 
 
-def _profiles(run_dir, grid, path):
+def _profiles(grid, run_dir, path):
     plot_surface_profiles(run_dir, grid, path)
     return path
 
 
-def _pid(_):
+def _pid(_context, _=None):
     return os.getpid()
 
 
-def _slow_pid(seconds):
+def _slow_pid(_context, seconds):
     time.sleep(seconds)
     return os.getpid()
 
 
-def _fail(text):
+def _fail(_context, text):
     raise ValueError(text)
 
 
-def _die(_):
+def _die(_context, _):
     os._exit(3)
 
 
-def _draw_all(workers, run_dir, grid, folder):
+def _context_of(context):
+    return context
+
+
+def _draw_all(workers, run_dir, folder):
     folder.mkdir()
     for tau in (0.01, None):
-        workers.submit(_panels, run_dir, grid, tau, folder / f"panels_{tau}.png")
-    workers.submit(_profiles, run_dir, grid, folder / "profiles.png")
+        workers.submit(_panels, run_dir, tau, folder / f"panels_{tau}.png")
+    workers.submit(_profiles, run_dir, folder / "profiles.png")
     return workers.wait()
 
 
@@ -64,11 +69,11 @@ def _draw_all(workers, run_dir, grid, folder):
 def test_workers_draw_the_same_files_as_this_process(folding_run, tmp_path, n):
     """PNG files byte for byte equal to those drawn here, returned in submission order."""
     run_dir, grid = folding_run
-    with FigureWorkers(0) as here:
-        expected = _draw_all(here, run_dir, grid, tmp_path / "here")
-    with FigureWorkers(n) as workers:
+    with FigureWorkers(0, grid) as here:
+        expected = _draw_all(here, run_dir, tmp_path / "here")
+    with FigureWorkers(n, grid) as workers:
         assert workers.n_workers == n
-        drawn = _draw_all(workers, run_dir, grid, tmp_path / "workers")
+        drawn = _draw_all(workers, run_dir, tmp_path / "workers")
     assert [p.name for p in drawn] == [p.name for p in expected]
     for a, b in zip(drawn, expected, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
@@ -151,9 +156,11 @@ def test_workers_of_a_killed_run_end():
     script = (
         "import os, sys, time\n"
         "from gridfold.runs.figure_workers import FigureWorkers\n"
+        "def pid(_context):\n"
+        "    return os.getpid()\n"
         "workers = FigureWorkers(2)\n"
         "for _ in range(2):\n"
-        "    workers.submit(os.getpid)\n"
+        "    workers.submit(pid)\n"
         "print(*workers.wait(), flush=True)\n"
         "time.sleep(60)\n"
     )
@@ -209,7 +216,7 @@ def test_no_figures_no_workers(monkeypatch):
     assert worker_count(0) == 0
 
 
-def _slow_write(path, seconds):
+def _slow_write(_context, path, seconds):
     time.sleep(seconds)
     path.write_text("done")
     return path
@@ -255,3 +262,18 @@ def test_a_worker_killed_while_idle_is_reported_and_the_other_takes_its_jobs():
             workers.wait()
         workers.submit(_pid, None)
         assert workers.wait() == [pids[1]]
+
+
+@needs_fork
+def test_jobs_get_the_context_without_it_being_sent():
+    """The context (a run's grid) is inherited at the fork: a job sees the same values, and
+    a job submitted before a worker is up does not wait for it (its pipe holds the job)."""
+    context = {"cells": list(range(100_000))}  # ~0.6 MB pickled: more than a pipe holds
+    with FigureWorkers(1, context) as workers:
+        start = time.perf_counter()
+        for _ in range(20):
+            workers.submit(_context_of)
+        submitted = time.perf_counter() - start
+        results = workers.wait()
+    assert submitted < 0.1  # the worker is still importing matplotlib meanwhile
+    assert all(r == context for r in results)

@@ -4,11 +4,13 @@ A run's figures (the panels of each snapshot and of the end, the surface profile
 from ``fields.h5``; drawn in the run's process after the last step, they put the import of
 matplotlib (about 0.3 s) and every figure (0.1-0.3 s each) on the run's wall time one after
 the other: about 20 % of the default run. :class:`FigureWorkers` forks its workers before the
-stepping starts. Each imports matplotlib while the run steps, at the lowest priority (the
-stepping uses about 1.5 of the 2 cores, so they mostly take what it leaves); a snapshot's
-panels are drawn as soon as ``fields.h5`` holds it, and the figures of the end in parallel,
-one per worker at a time. The figures are the same, byte for byte, as those drawn in the
-run's process (``tests/test_cli.py``, ``tests/test_figure_workers.py``).
+stepping starts. Each imports matplotlib while the run steps (which uses about 1.5 of the 2
+cores); a snapshot's panels are drawn as soon as ``fields.h5`` holds it, and the figures of
+the end in parallel, one per worker at a time. The workers keep the run's priority: at
+``nice`` 19 they took 1-2 % of a core beside two other busy processes, and the run waited
+35 s for its figures (0.6 s at the run's priority). The figures are the same, byte for
+byte, as those drawn in the run's process (``tests/test_cli.py``,
+``tests/test_figure_workers.py``).
 
 Workers are forked only where that is safe and pays: on a POSIX system with ``fork``, from a
 process with a single thread (a process that has started the Numba or BLAS thread pools, a
@@ -20,7 +22,6 @@ behind.
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import multiprocessing
 import os
@@ -32,9 +33,6 @@ from multiprocessing.connection import Connection, wait
 
 WORKERS_VARIABLE = "GRIDFOLD_FIGURE_WORKERS"
 """Environment variable capping the workers (0: draw in the run's process)."""
-
-_PRIORITY = 19
-"""``nice`` increment of a worker: it takes the CPU the stepping leaves idle."""
 
 
 def _single_threaded() -> bool:
@@ -101,15 +99,14 @@ def _warm_up() -> None:
     figure.canvas.draw()
 
 
-def _serve(jobs: Connection, results: Connection, unused: list[Connection]) -> None:
-    """A worker's loop: run each job received and send back ``(True, result)`` or
-    ``(False, the error and its traceback as text)``; end when the run's end closes."""
+def _serve(jobs: Connection, results: Connection, unused: list[Connection], context) -> None:
+    """A worker's loop: run each job received on ``context`` and send back
+    ``(True, result)`` or ``(False, the error and its traceback as text)``; end when the
+    run's end closes."""
     for connection in unused:  # the run's ends: EOF must come when the run's copies close
         connection.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    with contextlib.suppress(OSError):
-        os.nice(_PRIORITY)
     _warm_up()
     while True:
         try:
@@ -117,7 +114,7 @@ def _serve(jobs: Connection, results: Connection, unused: list[Connection]) -> N
         except (EOFError, OSError):
             return
         try:
-            reply = (True, function(*args, **kwargs))
+            reply = (True, function(context, *args, **kwargs))
         except Exception as err:  # the run raises it
             reply = (False, f"{type(err).__name__}: {err}\n{traceback.format_exc()}")
         try:
@@ -142,27 +139,32 @@ class FigureWorkers:
     ----------
     n : int
         Workers to fork (:func:`worker_count` says how many are worth it; 0 forks none).
+    context : object, optional
+        The first argument of every job (e.g. the run's grid). The workers inherit it when
+        they fork, so that a job sent to them is a few hundred bytes: a pipe holds it
+        whole, and :meth:`submit` never waits for a worker that is still starting.
     """
 
     close_timeout: float = 30.0
     """Seconds :meth:`close` waits for the workers to end before it kills them."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, context=None):
+        self._context = context
         self._workers: list[tuple[multiprocessing.Process, Connection, Connection]] = []
         self._pending: list[tuple[int, tuple]] = []  # (job number, job) not yet sent
         self._busy: dict[Connection, int] = {}  # a worker's result pipe -> its job number
         self._results: dict[int, object] = {}
         self._failures: list[str] = []
         self._submitted = 0
-        context = multiprocessing.get_context("fork") if n > 0 else None
+        forking = multiprocessing.get_context("fork") if n > 0 else None
         if n > 0:  # the run's objects stay out of its collections: fewer copy-on-write faults
             gc.freeze()
         for _ in range(n):
             job_read, job_write = multiprocessing.Pipe(duplex=False)
             result_read, result_write = multiprocessing.Pipe(duplex=False)
-            process = context.Process(
+            process = forking.Process(
                 target=_serve,
-                args=(job_read, result_write, [job_write, result_read]),
+                args=(job_read, result_write, [job_write, result_read], context),
                 name="gridfold-figures",
                 daemon=True,
             )
@@ -178,7 +180,8 @@ class FigureWorkers:
         return len(self._workers)
 
     def submit(self, function: Callable, *args, **kwargs) -> None:
-        """Run ``function(*args, **kwargs)`` on a free worker, or as soon as one is free."""
+        """Run ``function(context, *args, **kwargs)`` on a free worker, or as soon as one
+        is free."""
         self._pending.append((self._submitted, (function, args, kwargs)))
         self._submitted += 1
         self._dispatch()
@@ -223,7 +226,8 @@ class FigureWorkers:
         """
         if not self._workers:
             jobs, self._pending = self._pending, []
-            results = [function(*args, **kwargs) for _, (function, args, kwargs) in jobs]
+            context = self._context
+            results = [function(context, *a, **kw) for _, (function, a, kw) in jobs]
         else:
             while self._pending or self._busy:
                 if not self._free and not self._busy:  # every worker died

@@ -125,7 +125,9 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         if summary is not None and not summary.get("stopped_by_budget"):
             written = []
             if not summary.get("outputs_complete", True):
-                with FigureWorkers(worker_count(_figure_count(scene, setup))) as workers:
+                with FigureWorkers(
+                    worker_count(_figure_count(scene, setup)), setup.grid
+                ) as workers:
                     written = _outputs_and_summary(scene, setup, out, summary, workers)
             return summary, None, setup, written
         resume = _has_progress(out)
@@ -140,12 +142,12 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         announce(setup, settings)
     # forked before the stepping, so that they import matplotlib while it runs and draw
     # each snapshot as soon as it is stored
-    with FigureWorkers(worker_count(_figure_count(scene, setup))) as workers:
+    with FigureWorkers(worker_count(_figure_count(scene, setup)), setup.grid) as workers:
         drawn: list[float] = []  # the snapshots whose panels are drawn while stepping
 
         def draw_snapshot(tau: float) -> None:
             if workers.n_workers and scene.output.figures:
-                workers.submit(_draw_panels, out, setup.grid, tau, _panels_path(out, tau))
+                workers.submit(_draw_panels, out, tau, _panels_path(out, tau))
                 drawn.append(tau)
 
         try:
@@ -336,17 +338,17 @@ def _figure_count(scene, setup: GrowthSetup) -> int:
     return len(scene.run.snapshots) + 2 + int(setup.grid.axisymmetric)
 
 
-def _draw_panels(out: Path, grid, tau: float | None, path: Path) -> Path:
+def _draw_panels(grid, out: Path, tau: float | None, path: Path) -> Path:
     plots.plot_panels(out, grid, tau=tau, path=path)
     return path
 
 
-def _draw_profiles(out: Path, grid, path: Path) -> Path:
+def _draw_profiles(grid, out: Path, path: Path) -> Path:
     plots.plot_surface_profiles(out, grid, path)
     return path
 
 
-def _draw_section(out: Path, grid, description: str, path: Path) -> Path:
+def _draw_section(grid, out: Path, description: str, path: Path) -> Path:
     """The whole section and the revolved body of an axisymmetric run (figs 8-11)."""
     rows = [plots.Row(out, grid, description[:40])]
     plots.plot_figure_rows(rows, ["G_r", "G_t", "sigma_rr", "sigma_rr@3d"], path)
@@ -375,14 +377,14 @@ def write_outputs(
     figure_times = [(tau, suffix) for tau, suffix in figure_times if tau not in drawn]
     if setup.grid.dimension == 3:
         return write_slab_outputs(scene, setup, out, figure_times)
-    workers = FigureWorkers(0) if workers is None else workers
+    workers = FigureWorkers(0, setup.grid) if workers is None else workers
     if scene.output.figures:  # the panels first: they take longest
         for tau, _ in figure_times:
-            workers.submit(_draw_panels, out, setup.grid, tau, _panels_path(out, tau))
-        workers.submit(_draw_profiles, out, setup.grid, out / "surface_profiles.png")
+            workers.submit(_draw_panels, out, tau, _panels_path(out, tau))
+        workers.submit(_draw_profiles, out, out / "surface_profiles.png")
         if setup.grid.axisymmetric:
             description = scene.meta.description
-            workers.submit(_draw_section, out, setup.grid, description, out / "surface_3d.png")
+            workers.submit(_draw_section, out, description, out / "surface_3d.png")
     written = [write_paraview(out, setup.grid)] if scene.output.paraview else []
     written += workers.wait()
     if scene.output.animation:
