@@ -56,6 +56,13 @@ def _context_of(context):
     return context
 
 
+def _worker_pids(workers):
+    """The pids of the workers (one quick job each, so each is up)."""
+    for _ in range(workers.n_workers):
+        workers.submit(_pid)
+    return workers.wait()
+
+
 def _draw_all(workers, run_dir, folder):
     folder.mkdir()
     for tau in (0.01, None):
@@ -84,9 +91,7 @@ def test_jobs_run_in_parallel_on_other_processes():
     """Two jobs of 0.5 s on two workers: two worker processes, not this one, and together
     well under the 1 s they take one after the other (the workers are up first)."""
     with FigureWorkers(2) as workers:
-        workers.submit(_pid, None)
-        workers.submit(_pid, None)
-        workers.wait()  # both workers are up
+        _worker_pids(workers)
         start = time.perf_counter()
         workers.submit(_slow_pid, 0.5)
         workers.submit(_slow_pid, 0.5)
@@ -143,9 +148,8 @@ def _alive(pid: int) -> bool:
 @needs_fork
 def test_closing_ends_the_workers():
     with FigureWorkers(2) as workers:
-        workers.submit(_pid, None)
-        workers.submit(_pid, None)
-        pids = workers.wait()
+        pids = _worker_pids(workers)
+    assert len(set(pids)) == 2
     assert not any(_alive(pid) for pid in pids)
 
 
@@ -227,8 +231,7 @@ def test_closing_lets_a_running_job_finish_its_file(tmp_path):
     """A run stopped while a snapshot is drawn: the figure is finished, then the worker ends."""
     path = tmp_path / "figure.txt"
     with FigureWorkers(1) as workers:
-        workers.submit(_pid, None)
-        (pid,) = workers.wait()
+        (pid,) = _worker_pids(workers)
         workers.submit(_slow_write, path, 0.3)
     assert path.read_text() == "done"
     assert not _alive(pid)
@@ -238,8 +241,7 @@ def test_closing_lets_a_running_job_finish_its_file(tmp_path):
 def test_closing_kills_a_job_past_the_timeout(tmp_path, monkeypatch):
     monkeypatch.setattr(FigureWorkers, "close_timeout", 0.2)
     with FigureWorkers(1) as workers:
-        workers.submit(_pid, None)
-        (pid,) = workers.wait()
+        (pid,) = _worker_pids(workers)
         workers.submit(_slow_write, tmp_path / "never.txt", 30.0)
         start = time.monotonic()
     assert time.monotonic() - start < 5.0
@@ -250,9 +252,7 @@ def test_closing_kills_a_job_past_the_timeout(tmp_path, monkeypatch):
 @needs_fork
 def test_a_worker_killed_while_idle_is_reported_and_the_other_takes_its_jobs():
     with FigureWorkers(2) as workers:
-        workers.submit(_pid, None)
-        workers.submit(_pid, None)
-        pids = workers.wait()
+        pids = _worker_pids(workers)
         os.kill(pids[0], signal.SIGKILL)
         while _alive(pids[0]):
             time.sleep(0.01)
