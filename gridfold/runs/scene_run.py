@@ -125,9 +125,7 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         if summary is not None and not summary.get("stopped_by_budget"):
             written = []
             if not summary.get("outputs_complete", True):
-                with FigureWorkers(
-                    worker_count(_figure_count(scene, setup)), setup.grid
-                ) as workers:
+                with _figure_workers(scene, setup) as workers:
                     written = _outputs_and_summary(scene, setup, out, summary, workers)
             return summary, None, setup, written
         resume = _has_progress(out)
@@ -142,11 +140,11 @@ def _run_locked(scene, out: Path, resume, overwrite, progress, budget, announce)
         announce(setup, settings)
     # forked before the stepping, so that they import matplotlib while it runs and draw
     # each snapshot as soon as it is stored
-    with FigureWorkers(worker_count(_figure_count(scene, setup)), setup.grid) as workers:
+    with _figure_workers(scene, setup) as workers:
         drawn: list[float] = []  # the snapshots whose panels are drawn while stepping
 
         def draw_snapshot(tau: float) -> None:
-            if workers.n_workers and scene.output.figures:
+            if workers.n_workers:  # none when the scene draws no figures
                 workers.submit(_draw_panels, out, tau, _panels_path(out, tau))
                 drawn.append(tau)
 
@@ -330,12 +328,14 @@ def last_stress(out_dir) -> dict | None:
     return stored.stress(len(stored) - 1) if len(stored) else None
 
 
-def _figure_count(scene, setup: GrowthSetup) -> int:
-    """The figures :func:`write_outputs` draws on a plane grid at most (0 on the slab, whose
-    figures :func:`~gridfold.runs.slab_outputs.write_slab_outputs` draws)."""
-    if not scene.output.figures or setup.grid.dimension == 3:
-        return 0
-    return len(scene.run.snapshots) + 2 + int(setup.grid.axisymmetric)
+def _figure_workers(scene, setup: GrowthSetup) -> FigureWorkers:
+    """The figure workers worth forking for the figures :func:`write_outputs` draws on a
+    plane grid (none on the slab, whose figures
+    :func:`~gridfold.runs.slab_outputs.write_slab_outputs` draws, or without figures)."""
+    n_figures = 0
+    if scene.output.figures and setup.grid.dimension == 2:
+        n_figures = len(scene.run.snapshots) + 2 + int(setup.grid.axisymmetric)
+    return FigureWorkers(worker_count(n_figures), setup.grid)
 
 
 def _draw_panels(grid, out: Path, tau: float | None, path: Path) -> Path:

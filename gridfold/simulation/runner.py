@@ -335,8 +335,9 @@ def run_growth(
     with the grid shape and the gridfold version, and a resume with another one, or other
     settings, raises :class:`~gridfold.io.checkpoint.CheckpointMismatchError`.
 
-    ``on_snapshot(tau)`` is called once ``fields.h5`` holds the snapshot at ``tau``, one of
-    ``settings.snapshots`` (not for the final state), e.g. to draw it while the run goes on.
+    ``on_snapshot(tau)`` is called once ``fields.h5`` holds a state at ``tau``, one of
+    ``settings.snapshots`` (the final state too, if it falls on one), e.g. to draw it while
+    the run goes on.
 
     Returns
     -------
