@@ -7,6 +7,7 @@ import pytest
 from gridfold.mechanics import kernels3d
 from gridfold.mechanics.geometry3d import HEX_CORNERS, HexGeometry
 from gridfold.mechanics.kernel_data3d import CellKernelData3D, build_kernel_data3d
+from gridfold.mechanics.operator import cell_colours
 from gridfold.mechanics.reference import neo_hookean_energy_density
 from gridfold.mechanics.reference3d import reference_cell_energies3d
 
@@ -170,18 +171,25 @@ def test_patch_test_affine_deformation(parallel, rng):
     x = nodes @ deformation.T
     growth_r, growth_t = 1.3, 0.9
     residual = np.zeros(len(free_dofs))
-    assemble = kernels3d.assemble3d_parallel if parallel else kernels3d.assemble3d_serial
-    e = assemble(
-        np.arange(n_cells),
-        x,
-        np.full(n_cells, growth_r),
-        np.full(n_cells, growth_t),
-        data,
-        True,
-        False,
-        residual,
-        np.zeros(0),
-    )
+    # the parallel kernel scatters from its threads: one colour of cells per call, as the
+    # operator calls it (all cells at once would race on the shared nodes' residual)
+    if parallel:
+        assemble, batches = kernels3d.assemble3d_parallel, cell_colours(connectivity, len(nodes))
+    else:
+        assemble, batches = kernels3d.assemble3d_serial, [np.arange(n_cells)]
+    e = 0.0
+    for cells in batches:
+        e += assemble(
+            cells,
+            x,
+            np.full(n_cells, growth_r),
+            np.full(n_cells, growth_t),
+            data,
+            True,
+            False,
+            residual,
+            np.zeros(0),
+        )
     growth_tensor = np.diag([growth_t, growth_t, growth_r])
     density = neo_hookean_energy_density(deformation @ np.linalg.inv(growth_tensor), MU, KAPPA)
     expected = geometry.volume.sum() * np.linalg.det(growth_tensor) * density
