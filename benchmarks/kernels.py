@@ -95,7 +95,9 @@ def build(scene_name: str, parallel: bool, seed: int = 0):
     scene = load_scene(scene_name)
     setup, _ = build_setup(scene)
     grid = setup.grid
-    op = HyperelasticOperator(grid, setup.material, setup.conditions, parallel=parallel)
+    op = HyperelasticOperator(
+        grid, setup.material, setup.conditions, parallel=parallel, quadrature=setup.quadrature
+    )
     growth_t = np.where(grid.cell_material == CORTEX, 1.1, 1.0)
     op.set_growth(1.0, growth_t)
     model = GrowthModel(grid, setup.material, setup.law, setup.effects)

@@ -113,7 +113,7 @@ def main(argv=None) -> None:
     stored = RunFields.read(out / "run")
 
     model = GrowthModel(grid, setup.material, setup.law, setup.effects)
-    pde = StressDrivenGrowth(model, setup.conditions)
+    pde = StressDrivenGrowth(model, setup.conditions, quadrature=setup.quadrature)
     problem = LinearizedProblem(GAMMA_G, 1.0, H, LENGTH, DEPTH, BULK)
     k_grid = np.pi / LENGTH * np.arange(2, 25)  # the modes n = 2 .. 24 of the rectangle
     rows = []

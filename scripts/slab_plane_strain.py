@@ -40,6 +40,7 @@ def slab_data(scene_dict: dict) -> dict:
         "cortex_thickness": geometry["cortex_thickness"],
         "sides": "symmetric",
     }
+    grid["quadrature"] = "auto"  # the hexahedra's 2x2x2
     data["contact"] = {"enabled": False}
     data["output"] = {"paraview": False, "figures": False, "animation": False}
     return data
@@ -91,9 +92,11 @@ def main(argv=None):
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args(argv)
     plane = load_scene(args.scene)
-    plane = type(plane).from_dict(
-        {**plane.to_dict(), "output": {"paraview": False, "figures": False, "animation": False}}
-    )
+    data = plane.to_dict()
+    # the slab's hexahedra integrate like 2x2 quads in the x-z plane: compare like with like
+    data["grid"] = {**data["grid"], "quadrature": "2x2"}
+    data["output"] = {"paraview": False, "figures": False, "animation": False}
+    plane = type(plane).from_dict(data)
     slab = type(plane).from_dict(slab_data(plane.to_dict()))
     results = {
         "2d": run(plane, f"{args.runs}/2d", False),

@@ -36,10 +36,22 @@ def small_grid(kind: str, n_t: int = 4, n_r: int = 4) -> MaterialGrid:
     return MaterialGrid.from_mapping(mapping)
 
 
-def random_state(kind: str, rng, bulk_ratio=50.0, beta=2.5, amplitude=0.01):
+#: (grid kind, Gauss rule) of the operator tests: every rule on every grid it applies to
+KIND_RULES = [
+    ("rectangle", "2x2"),
+    ("rectangle", "1x2"),
+    ("curved", "2x2"),
+    ("curved", "1x2"),
+    ("axisymmetric", "2x2"),
+]
+
+
+def random_state(kind: str, rng, bulk_ratio=50.0, beta=2.5, amplitude=0.01, quadrature="2x2"):
     """Operator with random growth and a random (non-inverted) deformed state."""
     grid = small_grid(kind)
-    op = HyperelasticOperator(grid, Material(beta=beta, bulk_ratio=bulk_ratio), [])
+    op = HyperelasticOperator(
+        grid, Material(beta=beta, bulk_ratio=bulk_ratio), [], quadrature=quadrature
+    )
     op.set_growth(1 + 0.3 * rng.random(grid.n_cells), 1 + 0.5 * rng.random(grid.n_cells))
     x = grid.node_positions * (1.1 + 0.1 * rng.random(2))
     x = x + amplitude * rng.standard_normal(x.shape)

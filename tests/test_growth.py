@@ -334,10 +334,17 @@ def test_runs_on_into_large_folds(tmp_path):
 
 @pytest.mark.parametrize("viscosity", [0.0, 1e-3])
 @pytest.mark.parametrize(
-    "kind, dtau",
-    [("rectangle", 1e-3), ("rectangle", 0.5), ("ellipsoid", 1e-3), ("ellipsoid", 0.05)],
+    "kind, dtau, quadrature",
+    [
+        ("rectangle", 1e-3, "2x2"),
+        ("rectangle", 0.5, "2x2"),
+        ("rectangle", 1e-3, "1x2"),
+        ("rectangle", 0.5, "1x2"),
+        ("ellipsoid", 1e-3, "2x2"),
+        ("ellipsoid", 0.05, "2x2"),
+    ],
 )
-def test_condensed_tangent_matches_finite_differences(kind, viscosity, dtau, rng):
+def test_condensed_tangent_matches_finite_differences(kind, viscosity, dtau, quadrature, rng):
     """The consistent tangent of the implicit step (local growth update condensed, eq 10,
     with source and tracked target) against central differences of its residual; on the
     ellipsoid meridian too (axisymmetric: mean-dilatation F-bar stress in the local update).
@@ -355,7 +362,7 @@ def test_condensed_tangent_matches_finite_differences(kind, viscosity, dtau, rng
         GrowthLaw(2.5e-3, target_radial=0.01),
         [BandImperfection(half_width=0.1), TargetStressTracking()],
     )
-    op = HyperelasticOperator(grid, model.material, conditions)
+    op = HyperelasticOperator(grid, model.material, conditions, quadrature=quadrature)
     step = ImplicitGrowthStep(op, model, viscosity, length=h)
     u0 = op.free_vector(grid.node_positions)
     step.prepare(0.05 * rng.random((grid.n_cells, 2)), 0.005, dtau, u0)

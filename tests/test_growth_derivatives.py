@@ -3,11 +3,9 @@ of the energy (eqs 1-5) and of the stress (eq 2)."""
 
 import numpy as np
 import pytest
-from helpers import random_state
+from helpers import KIND_RULES, random_state
 
 from gridfold.mechanics import growth_derivatives, kernels
-
-KINDS = ["rectangle", "curved", "axisymmetric"]
 
 # Central differences have truncation error ~ h^2 f'''/6 and round-off ~ 1e-16 |f| / h
 # (relative). The growth stretches and the deformation gradient entries are O(1) (cells of size
@@ -63,9 +61,9 @@ def _relative_error(approx, exact):
     return np.linalg.norm(approx - exact) / np.linalg.norm(exact)
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
-    op, u = random_state(kind, rng)
+@pytest.mark.parametrize(("kind", "quadrature"), KIND_RULES)
+def test_gradient_growth_derivative_matches_finite_differences(kind, quadrature, rng):
+    op, u = random_state(kind, rng, quadrature=quadrature)
     for _, xe, c in _cells(op, u):
         mixed = np.empty((8, 2))
         energy = growth_derivatives.cell_gradient_growth_derivative(
@@ -81,7 +79,7 @@ def test_gradient_growth_derivative_matches_finite_differences(kind, rng):
             assert _relative_error(fd, mixed[:, k]) <= RTOL
 
 
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("kind", ["rectangle", "curved", "axisymmetric"])
 def test_stress_derivatives_match_finite_differences(kind, rng):
     op, u = random_state(kind, rng)
     for _, xe, c in _cells(op, u):
@@ -105,7 +103,7 @@ def test_stress_derivatives_match_finite_differences(kind, rng):
             assert _relative_error(fd_g, d_dgrowth[:, k]) <= RTOL
 
 
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("kind", ["rectangle", "curved", "axisymmetric"])
 def test_stress_without_x_derivatives_is_the_same(kind, rng):
     """want_dx=False (the local growth iterations) gives the same stresses and d/dG to the
     last bit and leaves d_dx alone."""
@@ -118,7 +116,7 @@ def test_stress_without_x_derivatives_is_the_same(kind, rng):
         assert np.all(d_dx_g == -7.0)
 
 
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("kind", ["rectangle", "curved", "axisymmetric"])
 def test_centre_stress_equals_operator_stress(kind, rng):
     op, u = random_state(kind, rng)
     stress = op.stress(op.positions(u))

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from helpers import random_state
+from helpers import KIND_RULES, random_state
 
 from gridfold.mechanics import kernels
 from gridfold.mechanics.reference import reference_energy
@@ -24,9 +24,9 @@ def test_potential_derivatives_match_finite_differences(axisymmetric, rng):
             np.testing.assert_allclose((d_p - d_m) / (2 * eps), h[:, k], rtol=1e-6, atol=1e-8)
 
 
-@pytest.mark.parametrize("kind", ["rectangle", "curved", "axisymmetric"])
-def test_kernel_energy_equals_numpy_reference(kind, rng):
-    op, u = random_state(kind, rng)
+@pytest.mark.parametrize(("kind", "quadrature"), KIND_RULES)
+def test_kernel_energy_equals_numpy_reference(kind, quadrature, rng):
+    op, u = random_state(kind, rng, quadrature=quadrature)
     assert op.energy(u) == pytest.approx(reference_energy(op, op.positions(u)), rel=1e-12)
 
 

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from helpers import random_state, small_grid
+from helpers import KIND_RULES, random_state, small_grid
 
 from gridfold.grids import CORTEX, rectangle_grid
 from gridfold.mechanics import Dirichlet, HyperelasticOperator, Material, NewtonSolver
@@ -9,23 +9,27 @@ from gridfold.mechanics.operator import cell_colours
 KINDS = ["rectangle", "curved", "axisymmetric"]
 
 
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize(("kind", "quadrature"), KIND_RULES)
 @pytest.mark.parametrize("bulk_ratio", [10.0, 1e4])
-def test_residual_is_energy_gradient(kind, bulk_ratio, rng):
-    op, u = random_state(kind, rng, bulk_ratio=bulk_ratio)
+def test_residual_is_energy_gradient(kind, quadrature, bulk_ratio, rng):
+    op, u = random_state(kind, rng, bulk_ratio=bulk_ratio, quadrature=quadrature)
     residual = op.residual(u)
     eps = 1e-7 * np.sqrt(op.geometry.volume.mean())
     for _ in range(3):
         direction = rng.standard_normal(u.shape)
         fd = (op.energy(u + eps * direction) - op.energy(u - eps * direction)) / (2 * eps)
-        # relative error of central differences: O(eps^2) truncation + 1e-16 |E| / eps
-        assert fd == pytest.approx(residual @ direction, rel=1e-6)
+        # central differences: O(eps^2) truncation + round-off ~1e-16 |E| / eps, which does
+        # not shrink with r.d; measured against |r| |d| (the scale of r.d, as the tangent
+        # test measures against |K d|) so that a direction nearly orthogonal to r (one here
+        # has r.d = 1e-4 |r| |d|) does not compare round-off with a near-zero
+        scale = np.linalg.norm(residual) * np.linalg.norm(direction)
+        assert abs(fd - residual @ direction) <= 1e-6 * scale
 
 
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize(("kind", "quadrature"), KIND_RULES)
 @pytest.mark.parametrize("bulk_ratio", [10.0, 1e4])
-def test_tangent_is_residual_derivative(kind, bulk_ratio, rng):
-    op, u = random_state(kind, rng, bulk_ratio=bulk_ratio)
+def test_tangent_is_residual_derivative(kind, quadrature, bulk_ratio, rng):
+    op, u = random_state(kind, rng, bulk_ratio=bulk_ratio, quadrature=quadrature)
     tangent = op.tangent(u).toarray()
     eps = 1e-7 * np.sqrt(op.geometry.volume.mean())
     for _ in range(3):
@@ -36,11 +40,12 @@ def test_tangent_is_residual_derivative(kind, bulk_ratio, rng):
     np.testing.assert_allclose(tangent, tangent.T, atol=1e-12 * np.abs(tangent).max())
 
 
+@pytest.mark.parametrize("quadrature", ["2x2", "1x2"])
 @pytest.mark.parametrize("kind", ["rectangle", "curved"])
-def test_rigid_rotation_of_grown_state(kind, rng):
+def test_rigid_rotation_of_grown_state(kind, quadrature, rng):
     """Energy is invariant and residual rotates with the body; stress-free grown state
     rotated has zero residual."""
-    op, u = random_state(kind, rng)
+    op, u = random_state(kind, rng, quadrature=quadrature)
     x = op.positions(u).copy()
     angle = 0.7
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
@@ -55,9 +60,10 @@ def test_rigid_rotation_of_grown_state(kind, rng):
     assert np.abs(op.residual(op.free_vector(x_free))).max() < 1e-12 * op.force_scale
 
 
+@pytest.mark.parametrize("quadrature", ["2x2", "1x2"])
 @pytest.mark.parametrize("growth", [0.8, 1.0, 1.25])
 @pytest.mark.parametrize("kind", ["rectangle", "curved"])
-def test_patch_uniform_isotropic_growth(kind, growth):
+def test_patch_uniform_isotropic_growth(kind, growth, quadrature):
     """Uniform isotropic growth with only rigid-body motion removed (node (0, 0) pinned, the
     y of node (0, n_r) held; both grids have these two nodes on a horizontal line): Newton
     from the reference state finds x = X0 + g (X - X0) to round-off, with zero stress."""
@@ -68,7 +74,9 @@ def test_patch_uniform_isotropic_growth(kind, growth):
         other = grid.node_index(grid.shape[0], 0)
     assert grid.node_positions[pinned, 1] == pytest.approx(grid.node_positions[other, 1])
     conditions = [Dirichlet([pinned], (0, 1)), Dirichlet([other], (1,))]
-    op = HyperelasticOperator(grid, Material(beta=3.0, bulk_ratio=1e3), conditions)
+    op = HyperelasticOperator(
+        grid, Material(beta=3.0, bulk_ratio=1e3), conditions, quadrature=quadrature
+    )
     op.set_growth(growth, growth)
     u, report = NewtonSolver(residual_tol=1e-12).solve(op, op.free_vector(grid.node_positions))
     assert report.converged
@@ -99,12 +107,12 @@ def test_stress_directions_follow_the_deformation():
     assert not np.allclose(turned["xx"], plain["xx"])
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_parallel_assembly_equals_serial(kind, rng):
+@pytest.mark.parametrize(("kind", "quadrature"), KIND_RULES)
+def test_parallel_assembly_equals_serial(kind, quadrature, rng):
     """The threads compute the cells, one thread adds them in cell order: the serial
     kernel's energy, residual and tangent to the last bit, for every evaluation."""
-    op, u = random_state(kind, rng)
-    threaded = HyperelasticOperator(op.grid, op.material, [], parallel=True)
+    op, u = random_state(kind, rng, quadrature=quadrature)
+    threaded = HyperelasticOperator(op.grid, op.material, [], parallel=True, quadrature=quadrature)
     threaded.set_growth(op.growth_r, op.growth_t)
     assert len(threaded.assembly.cell_sets) == 1  # one parallel loop, no colours
     energy, residual, tangent = op.linearize(u)

@@ -17,12 +17,24 @@ from .model import GrowthModel
 
 
 def equilibrium_operator(
-    model: GrowthModel, conditions, parallel=False, cortex_growth="isotropic", grows_y=None
+    model: GrowthModel,
+    conditions,
+    parallel=False,
+    cortex_growth="isotropic",
+    grows_y=None,
+    quadrature="2x2",
 ):
     """The hyperelastic operator of the model's grid: the 2D one (plane strain or
-    axisymmetric), or the slab's (:class:`~gridfold.mechanics.operator3d.SlabOperator`,
-    which takes ``cortex_growth`` and ``grows_y``)."""
+    axisymmetric, with the Gauss rule ``quadrature``), or the slab's
+    (:class:`~gridfold.mechanics.operator3d.SlabOperator`, which takes ``cortex_growth`` and
+    ``grows_y``, and has the rule ``"2x2x2"``)."""
     if model.grid.dimension == 3:
+        if quadrature not in ("2x2", SlabOperator.quadrature):
+            msg = (
+                "grid.quadrature applies to 2D grids; the slab's hexahedra use 2x2x2, got "
+                f"{quadrature!r}"
+            )
+            raise ValueError(msg)
         return SlabOperator(
             model.grid,
             model.material,
@@ -34,7 +46,9 @@ def equilibrium_operator(
     if cortex_growth != "isotropic" or grows_y is not None:
         msg = "cortex_growth and grows_y apply to the slab only (2D: 'isotropic', None)"
         raise ValueError(msg)
-    return HyperelasticOperator(model.grid, model.material, conditions, parallel=parallel)
+    return HyperelasticOperator(
+        model.grid, model.material, conditions, parallel=parallel, quadrature=quadrature
+    )
 
 
 class StressDrivenGrowth(PDEBase):
@@ -62,11 +76,14 @@ class StressDrivenGrowth(PDEBase):
         the 2D grids have one direction along the surface (``"isotropic"`` only).
     grows_y : numpy.ndarray, optional
         The slab only: per cell whether G_t acts along y too (overrides ``cortex_growth``).
+    quadrature : {"2x2", "1x2", "2x2x2"}
+        The cells' Gauss rule (:data:`~gridfold.mechanics.geometry.QUADRATURES`; the slab's
+        is ``"2x2x2"``).
     operator : HyperelasticOperator or SlabOperator, optional
         The mechanics, made by the caller (e.g. a :class:`~gridfold.mechanics.SlabOperator`
         with its own ``grows_y``); its grid must be ``model.grid``. Default:
         :func:`equilibrium_operator` of the model with ``conditions``, ``parallel``,
-        ``cortex_growth`` and ``grows_y``.
+        ``cortex_growth``, ``grows_y`` and ``quadrature``.
     """
 
     check_implementation = False
@@ -80,12 +97,15 @@ class StressDrivenGrowth(PDEBase):
         parallel: bool = False,
         cortex_growth: str = "isotropic",
         grows_y: np.ndarray | None = None,
+        quadrature: str = "2x2",
         operator: HyperelasticOperator | SlabOperator | None = None,
     ):
         super().__init__()
         self.model = model
         if operator is None:
-            operator = equilibrium_operator(model, conditions, parallel, cortex_growth, grows_y)
+            operator = equilibrium_operator(
+                model, conditions, parallel, cortex_growth, grows_y, quadrature
+            )
         elif operator.grid is not model.grid:
             raise ValueError("operator.grid must be the growth model's grid")
         self.op = operator

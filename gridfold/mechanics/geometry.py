@@ -10,8 +10,20 @@ from ..grids import MaterialGrid
 
 _CORNERS = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 _G = 1.0 / np.sqrt(3.0)
-#: 2x2 Gauss points (unit weights) followed by the cell centre, in the reference square.
-POINTS = np.array([[-_G, -_G], [_G, -_G], [_G, _G], [-_G, _G], [0.0, 0.0]])
+_CENTRE = np.array([[0.0, 0.0]])
+
+#: Gauss rules of a cell, ``(points, weights)`` in the reference square ``[-1, 1]^2`` whose
+#: first axis runs along the surface (the rectangle's x, the curved grids' angle) and the
+#: second across it. ``"2x2"``: the tensor rule, exact for bilinear integrands. ``"1x2"``:
+#: one point along the surface, two across. It integrates the axial strain of a cell bent
+#: along the surface exactly and skips the spurious shear of bilinear cells in bending
+#: (zero on the cell's mid-line, so no shear locking, cf. Belytschko and Bachrach 1986),
+#: and it still has no zero-energy mode: the two points see the 5 non-rigid modes of a
+#: cell (``tests/test_geometry.py``).
+QUADRATURES: dict[str, tuple[np.ndarray, np.ndarray]] = {
+    "2x2": (np.array([[-_G, -_G], [_G, -_G], [_G, _G], [-_G, _G]]), np.ones(4)),
+    "1x2": (np.array([[0.0, -_G], [0.0, _G]]), np.full(2, 2.0)),
+}
 
 
 def shape_functions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -27,21 +39,25 @@ def shape_functions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True, eq=False)
 class CellGeometry:
-    """Shape-function data of every cell at its 4 Gauss points and its centre.
+    """Shape-function data of every cell at its ``n_gauss`` Gauss points (2 or 4,
+    :data:`QUADRATURES`) and, last, its centre.
 
     Attributes
     ----------
     shape_values : numpy.ndarray
-        N_a at the 5 points, (5, 4), the same for every cell.
+        N_a at the ``n_gauss + 1`` points, (n_gauss + 1, 4), the same for every cell.
     shape_gradients : numpy.ndarray
-        dN_a/dX at the 5 points, (n_cells, 5, 4, 2).
+        dN_a/dX at the points, (n_cells, n_gauss + 1, 4, 2).
     weights : numpy.ndarray
-        Quadrature weights of the 4 Gauss points, (n_cells, 4): reference area, times the
-        reference distance to the axis P for an axisymmetric grid (volume per radian).
+        Quadrature weights of the Gauss points, (n_cells, n_gauss): reference area, times
+        the reference distance to the axis P for an axisymmetric grid (volume per radian).
     inverse_radius : numpy.ndarray
-        1/P at the 5 points (zeros in plane strain), (n_cells, 5).
+        1/P at the points (zeros in plane strain), (n_cells, n_gauss + 1).
     volume : numpy.ndarray
-        Reference volume of each cell (area, or volume per radian), (n_cells,).
+        Reference volume of each cell (area, or volume per radian), (n_cells,): the exact
+        one, whatever the rule.
+    quadrature : str
+        The Gauss rule, a key of :data:`QUADRATURES`.
     """
 
     shape_values: np.ndarray
@@ -49,10 +65,22 @@ class CellGeometry:
     weights: np.ndarray
     inverse_radius: np.ndarray
     volume: np.ndarray
+    quadrature: str = "2x2"
+
+    @property
+    def n_gauss(self) -> int:
+        """Gauss points per cell."""
+        return self.weights.shape[1]
 
     @classmethod
-    def from_grid(cls, grid: MaterialGrid) -> CellGeometry:
-        values, ref_grads = shape_functions(POINTS)
+    def from_grid(cls, grid: MaterialGrid, quadrature: str = "2x2") -> CellGeometry:
+        """The geometry of ``grid``'s cells with the Gauss rule ``quadrature``."""
+        if quadrature not in QUADRATURES:
+            msg = f"grid.quadrature must be one of {list(QUADRATURES)}, got {quadrature!r}"
+            raise ValueError(msg)
+        gauss_points, unit_weights = QUADRATURES[quadrature]
+        n_gauss = len(unit_weights)
+        values, ref_grads = shape_functions(np.vstack([gauss_points, _CENTRE]))
         xe = grid.node_positions[grid.connectivity]  # (n_cells, 4, 2)
         # jac[c, q, i, k] = dX_i / dxi_k
         jac = np.einsum("cai,qak->cqik", xe, ref_grads)
@@ -65,18 +93,31 @@ class CellGeometry:
         inv[..., 0, 1] = -jac[..., 0, 1] / det
         inv[..., 1, 0] = -jac[..., 1, 0] / det
         grads = np.einsum("qak,cqkj->cqaj", ref_grads, inv)
-        weights = np.abs(det[:, :4])
+        weights = np.abs(det[:, :n_gauss]) * unit_weights
         inverse_radius = np.zeros(det.shape)
         if grid.axisymmetric:
             radius = np.einsum("qa,ca->cq", values, xe[..., 0])
             if np.any(radius <= 0):
                 raise ValueError("an axisymmetric grid needs X[:, 0] > 0 at every Gauss point")
-            weights = weights * radius[:, :4]
+            weights = weights * radius[:, :n_gauss]
             inverse_radius = 1.0 / radius
         return cls(
             values,
             np.ascontiguousarray(grads),
             np.ascontiguousarray(weights),
             inverse_radius,
-            weights.sum(axis=1),
+            _exact_volumes(xe, grid.axisymmetric),
+            quadrature,
         )
+
+
+def _exact_volumes(xe: np.ndarray, axisymmetric: bool) -> np.ndarray:
+    """Reference area (or volume per radian, ``int P dA``) of every cell, (n_cells,): the
+    2x2 rule integrates both exactly, whatever rule the energy uses."""
+    points, unit_weights = QUADRATURES["2x2"]
+    values, ref_grads = shape_functions(points)
+    jac = np.einsum("cai,qak->cqik", xe, ref_grads)
+    weights = np.abs(jac[..., 0, 0] * jac[..., 1, 1] - jac[..., 0, 1] * jac[..., 1, 0])
+    if axisymmetric:
+        weights = weights * np.einsum("qa,ca->cq", values, xe[..., 0])
+    return weights @ unit_weights

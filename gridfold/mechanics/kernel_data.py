@@ -32,14 +32,15 @@ class GridKernelData(NamedTuple):
     connectivity : numpy.ndarray
         Node indices of every cell, counter-clockwise, (n_cells, 4) int64.
     shape_gradients : numpy.ndarray
-        dN_a/dX at the 4 Gauss points and the centre, (n_cells, 5, 4, 2).
+        dN_a/dX at the ``n_gauss`` (4 or 2) Gauss points and, last, the centre,
+        (n_cells, n_gauss + 1, 4, 2).
     shape_values : numpy.ndarray
-        N_a at the 5 points, (5, 4), the same for every cell.
+        N_a at those points, (n_gauss + 1, 4), the same for every cell.
     weights : numpy.ndarray
         Gauss weights (reference area, times the distance to the axis P axisymmetric),
-        (n_cells, 4).
+        (n_cells, n_gauss).
     inverse_radius : numpy.ndarray
-        1/P at the 5 points (zeros in plane strain), (n_cells, 5).
+        1/P at the points (zeros in plane strain), (n_cells, n_gauss + 1).
     radial_direction, tangential_direction : numpy.ndarray
         The material directions e_r, e_t of every cell (eq 4), (n_cells, 2).
     shear_modulus, bulk_modulus : numpy.ndarray
@@ -75,13 +76,13 @@ class CellKernelData(NamedTuple):
     Attributes
     ----------
     shape_gradients : numpy.ndarray
-        dN_a/dX at the 4 Gauss points and the centre, (5, 4, 2).
+        dN_a/dX at the Gauss points and, last, the centre, (n_gauss + 1, 4, 2).
     shape_values : numpy.ndarray
-        N_a at the 5 points, (5, 4).
+        N_a at those points, (n_gauss + 1, 4).
     weights : numpy.ndarray
-        Gauss weights, (4,).
+        Gauss weights, (n_gauss,).
     inverse_radius : numpy.ndarray
-        1/P at the 5 points, (5,).
+        1/P at the points, (n_gauss + 1,).
     radial_direction, tangential_direction : numpy.ndarray
         e_r, e_t (2,).
     shear_modulus, bulk_modulus : float

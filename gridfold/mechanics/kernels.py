@@ -3,13 +3,15 @@
 Orchestration (which cells, which degrees of freedom, where in the CSR pattern) lives in
 :mod:`gridfold.mechanics.operator`; this module only computes.
 
-Per cell the energy is ``sum_q w_q det(G) W(Fbar_q G^-1)`` over the 2x2 Gauss points ``q`` of
-the bilinear cell, with the F-bar deformation gradient ``Fbar_q = (J_0/J_q)^(1/d) F_q``
+Per cell the energy is ``sum_q w_q det(G) W(Fbar_q G^-1)`` over the Gauss points ``q`` of the
+bilinear cell (the 2x2 rule, or in plane strain the 1x2 rule that does not lock in bending:
+:data:`~gridfold.mechanics.geometry.QUADRATURES`), with the F-bar deformation gradient
+``Fbar_q = (J_0/J_q)^(1/d) F_q``
 (``d`` the number of stretched directions: 2 in plane strain, 3 axisymmetric). ``J_0`` is
 the value at the cell centre in plane strain and the mean dilatation
 ``Jbar = sum_q w_q J_q / sum_q w_q`` (current over reference volume of the cell, the weights
-w_q including the distance to the axis) axisymmetric, :func:`mean_dilatation`. Full
-quadrature leaves no zero-energy mode; the volumetric energy sees only ``J_0``, one
+w_q including the distance to the axis) axisymmetric, :func:`mean_dilatation`. Either rule
+leaves no zero-energy mode; the volumetric energy sees only ``J_0``, one
 constraint per cell, so near-incompressibility does not lock. Residual and
 tangent are the exact first and second derivatives of this discrete energy, so the tangent is
 symmetric (unlike the classical F-bar tangent, which differentiates the virtual work instead).
@@ -54,8 +56,6 @@ from .primitives import (  # CENTRE and mean_dilatation: part of this module's i
     planar_tensor,
     point_operator_into,
 )
-
-N_POINTS = 5  # 4 Gauss points + the cell centre (index 4)
 
 
 @jit(inline="always")
@@ -287,7 +287,7 @@ def cell_energy_mixed(
     f = stack_empty(5)
     weight_dphi_dj0 = 0.0
     powers = cell_powers(jac0, mu, det_growth, a)
-    for q in range(4):
+    for q in range(weights.shape[0]):
         point_operator_into(f, b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
         s, jac = invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj)
         if not jac > 0.0:

@@ -85,6 +85,9 @@ class HyperelasticOperator:
     contact : SurfaceContact, optional
         Self-contact barrier of the free surface (:mod:`gridfold.mechanics.contact`), added
         to energy, residual and tangent; also settable as the attribute ``contact``.
+    quadrature : {"2x2", "1x2"}
+        The cells' Gauss rule (:data:`~gridfold.mechanics.geometry.QUADRATURES`): ``"1x2"``
+        (plane strain only) does not lock in bending along the surface.
     """
 
     def __init__(
@@ -95,11 +98,21 @@ class HyperelasticOperator:
         external_force: np.ndarray | None = None,
         parallel: bool = False,
         contact: SurfaceContact | None = None,
+        quadrature: str = "2x2",
     ):
+        if quadrature != "2x2" and grid.axisymmetric:
+            # the 1x2 rule does not integrate r dA exactly: Jbar would no longer be the
+            # cells' volume ratio, and a uniform pressure no longer in equilibrium at the axis
+            msg = (
+                f"grid.quadrature = {quadrature!r} is for plane-strain grids; an axisymmetric "
+                "grid uses '2x2'"
+            )
+            raise ValueError(msg)
         self.grid = grid
         self.material = material
         self.conditions = list(conditions)
-        self.geometry = CellGeometry.from_grid(grid)
+        self.quadrature = quadrature
+        self.geometry = CellGeometry.from_grid(grid, quadrature)
         self.dofs = DofMap.from_conditions(grid, self.conditions)
         self.pattern = CsrPattern.build(grid.connectivity, self.dofs.free_index)
         self.shear_modulus, self.bulk_modulus = material.cell_moduli(grid)

@@ -66,6 +66,9 @@ class SlabOperator(HyperelasticOperator):
     contact = None
     """No self-contact in 3D (:meth:`max_step_fraction` is 1)."""
 
+    quadrature = "2x2x2"
+    """The hexahedra's Gauss rule (:mod:`~gridfold.mechanics.kernels3d`)."""
+
     # The constructor builds the slab's own per-grid data (it does not call the 2D one);
     # the state and evaluation methods (positions, set_growth, energy, residual, linearize,
     # tangent_matrix, force_scale, ...) are HyperelasticOperator's, run with the

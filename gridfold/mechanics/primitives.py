@@ -27,8 +27,9 @@ import numpy as np
 
 from .._jit import jit, stack_empty
 
-CENTRE = 4
-"""Index of the cell centre among the 5 points of a cell (4 Gauss points, then the centre)."""
+CENTRE = -1
+"""Index of the cell centre among the points of a cell (its Gauss points, then the centre;
+:class:`~gridfold.mechanics.geometry.CellGeometry`)."""
 
 
 @jit
@@ -198,10 +199,11 @@ def cauchy_stress(fe, mu, kappa, bl, sig):
 
 @jit
 def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
-    """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the 4 Gauss points of a cell
-    (its current over its reference volume, exactly: 2x2 Gauss integrates both) and its
-    x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5) receive ``B_q`` and
-    ``d2J_q/df2`` for the second derivative (:func:`add_mean_dilatation_hessian`).
+    """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the Gauss points of a cell
+    (its current over its reference volume; exactly with the 2x2 rule, which integrates
+    both) and its x-derivative ``djbar_x`` (8,). ``bq`` (4, 5, 8) and ``hjq`` (4, 5, 5)
+    receive ``B_q`` and ``d2J_q/df2`` (first ``n_gauss`` rows) for the second derivative
+    (:func:`add_mean_dilatation_hessian`).
 
     Axisymmetric grids only. Returns 0 if some ``J_q <= 0`` (an inverted cell).
     """
@@ -216,10 +218,12 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     n_pts = cell_data.shape_values
     inv_radius = cell_data.inverse_radius
     weights = cell_data.weights
-    total = weights[0] + weights[1] + weights[2] + weights[3]
+    total = 0.0
+    for q in range(weights.shape[0]):
+        total += weights[q]
     jbar = 0.0
     djbar_x[:] = 0.0
-    for q in range(4):
+    for q in range(weights.shape[0]):
         point_operator_into(f, bq[q], xe, dndx[q], n_pts[q], inv_radius[q], True)
         _, jac = invariant_derivatives(f, m, 1.0, True, ds, hs, dj, hjq[q])
         if not jac > 0.0:
@@ -235,9 +239,11 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
 @jit
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
     """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
-    (``weights`` (4,): the cell's Gauss weights)."""
-    total = weights[0] + weights[1] + weights[2] + weights[3]
-    for q in range(4):
+    (``weights`` (n_gauss,): the cell's Gauss weights)."""
+    total = 0.0
+    for q in range(weights.shape[0]):
+        total += weights[q]
+    for q in range(weights.shape[0]):
         add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 

@@ -20,10 +20,11 @@ def neo_hookean_energy_density(f_elastic: np.ndarray, mu, kappa) -> np.ndarray:
 
 
 def deformation_gradients(op: HyperelasticOperator, positions: np.ndarray) -> np.ndarray:
-    """3x3 deformation gradient at the 5 points of every cell, (n_cells, 5, 3, 3)."""
+    """3x3 deformation gradient at the Gauss points and the centre (last) of every cell,
+    (n_cells, n_gauss + 1, 3, 3)."""
     geo = op.geometry
     xe = positions[op.grid.connectivity]  # (c, a, i)
-    f = np.zeros((op.grid.n_cells, 5, 3, 3))
+    f = np.zeros((op.grid.n_cells, geo.n_gauss + 1, 3, 3))
     f[..., :2, :2] = np.einsum("cai,cqak->cqik", xe, geo.shape_gradients)
     if op.grid.axisymmetric:
         radius = np.einsum("qa,ca->cq", geo.shape_values, xe[..., 0])
@@ -49,13 +50,14 @@ def reference_energy(op: HyperelasticOperator, positions: np.ndarray) -> float:
     """Sum over cells and Gauss points of w det(G) W(Fbar G^-1)."""
     f = deformation_gradients(op, positions)
     jac = np.linalg.det(f)
+    n = op.geometry.n_gauss
     if op.grid.axisymmetric:  # J0: the weighted mean over the Gauss points
         w = op.geometry.weights
-        jac0 = np.sum(w * jac[:, :4], axis=1, keepdims=True) / w.sum(axis=1, keepdims=True)
+        jac0 = np.sum(w * jac[:, :n], axis=1, keepdims=True) / w.sum(axis=1, keepdims=True)
     else:  # J0 at the centre
-        jac0 = jac[:, 4:5]
-    ratio = jac0 / jac[:, :4]  # J0 / J_q
-    fbar = f[:, :4].copy()
+        jac0 = jac[:, n:]
+    ratio = jac0 / jac[:, :n]  # J0 / J_q
+    fbar = f[:, :n].copy()
     if op.grid.axisymmetric:
         fbar *= ratio[..., None, None] ** (1.0 / 3.0)
     else:

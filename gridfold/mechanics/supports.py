@@ -127,6 +127,8 @@ def reaction_forces(op: HyperelasticOperator, positions: np.ndarray) -> np.ndarr
     by a second operator on the same grid, material and growth with no Dirichlet condition,
     whose residual is the full energy gradient.
     """
-    free = HyperelasticOperator(op.grid, op.material, [], external_force=op.external_force)
+    free = HyperelasticOperator(
+        op.grid, op.material, [], external_force=op.external_force, quadrature=op.quadrature
+    )
     free.set_growth(op.growth_r, op.growth_t)
     return free.residual(free.free_vector(np.asarray(positions, dtype=float))).reshape(-1, 2)

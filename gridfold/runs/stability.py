@@ -37,7 +37,7 @@ def spectrum_rows(scene, taus, count: int = 6) -> list[dict]:
     setup, _settings = build_setup(scene)
     cortex_effects = [e for e in setup.effects if not e.needs_core_growth]
     model = GrowthModel(setup.grid, setup.material, setup.law, cortex_effects)
-    pde = StressDrivenGrowth(model, setup.conditions)
+    pde = StressDrivenGrowth(model, setup.conditions, quadrature=setup.quadrature)
     h = setup.cortex_thickness
     rows = []
     for tau in taus:

@@ -28,6 +28,17 @@ def build_effects(scene: Scene) -> list[growth.Effect]:
     return [effect.growth_effect() for effect in scene.effects]
 
 
+def grid_quadrature(kind: str, quadrature: str) -> str:
+    """The Gauss rule of the cells of a ``kind`` grid for ``grid.quadrature``: ``"auto"`` is
+    the 1x2 rule in plane strain (no bending locking, docs/time-accuracy.md), 2x2 on the
+    axisymmetric meridian (whose mean dilatation needs it) and the slab's 2x2x2."""
+    if kind == "slab":
+        return "2x2x2"
+    if quadrature == "auto":
+        return "2x2" if kind == "ellipsoid" else "1x2"
+    return quadrature
+
+
 def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
     """Grid, materials, growth law, effects, boundary conditions and run settings.
 
@@ -115,5 +126,6 @@ def build_setup(scene: Scene) -> tuple[GrowthSetup, RunSettings]:
         if contact.enabled
         else None,
         cortex_growth=scene.growth.cortex_growth,
+        quadrature=grid_quadrature(geo.kind, scene.grid.quadrature),
     )
     return setup, RunSettings.from_sections(scene.solver, scene.run)

@@ -463,6 +463,18 @@ _NOT_IN_3D = (
 def _fit_dimension(check: _Checker, raw: Mapping, out: dict[str, Any]) -> None:
     """What exists only in 2D or only on the slab is refused where it is asked for."""
     kind = out["geometry"]["kind"]
+    quadrature = out["grid"]["quadrature"]
+    refused = {"slab": ("2x2", "1x2"), "ellipsoid": ("1x2",)}.get(kind, ())
+    if check.ok("grid.quadrature") and quadrature in refused:
+        check.report(
+            check.fail(
+                "grid.quadrature",
+                quadrature,
+                "1x2 is for the plane-strain grids (rectangle, ellipse) and the slab's "
+                f"hexahedra have their own 2x2x2 rule, but geometry.kind = {kind!r}",
+                '"auto"' if kind == "slab" else '"auto" or "2x2"',
+            )
+        )
     if kind != "slab":
         if check.ok("growth.cortex_growth") and out["growth"]["cortex_growth"] != "isotropic":
             check.report(

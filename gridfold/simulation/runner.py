@@ -256,6 +256,9 @@ class GrowthSetup:
     """The slab only: per cell, whether G_t acts along y too; overrides ``cortex_growth``
     (all False on a slab one cell wide is the 2D plane-strain model, growth law included:
     the cross-check of ``scripts/slab_plane_strain.py``)."""
+    quadrature: str = "2x2"
+    """The cells' Gauss rule: ``"2x2"`` or ``"1x2"`` on the 2D grids
+    (:data:`~gridfold.mechanics.geometry.QUADRATURES`), ``"2x2x2"`` on the slab."""
 
 
 @dataclass
@@ -383,6 +386,7 @@ def _run_growth(
         parallel=settings.parallel,
         cortex_growth=setup.cortex_growth,
         grows_y=setup.grows_y,
+        quadrature=setup.quadrature,
     )
     if hasattr(newton.linear_solver, "set_geometry"):  # amg-krylov: the rigid-body modes
         newton.linear_solver.set_geometry(setup.grid.node_positions, eq.op.dofs.free_mask)

@@ -47,7 +47,11 @@ def cantilever_clamp_displacement(y, load, length, thickness, mu, bulk_ratio) ->
 
 
 def cantilever_tip_deflection(
-    cells_through: int, bulk_ratio: float, slenderness: float = 10.0, load: float = 1e-5
+    cells_through: int,
+    bulk_ratio: float,
+    slenderness: float = 10.0,
+    load: float = 1e-5,
+    quadrature: str = "2x2",
 ) -> float:
     """Tip deflection of a cantilever of square cells under a parabolic end shear.
 
@@ -55,6 +59,8 @@ def cantilever_tip_deflection(
     exact clamp displacement (:func:`cantilever_clamp_displacement`), the right end a shear
     traction 3P/2 (1 - 4 y^2) distributed consistently on the nodes; the deflection is the
     mean vertical displacement of the loaded end. ``load`` is small: the response is linear.
+    ``quadrature`` is the cells' Gauss rule
+    (:data:`~gridfold.mechanics.geometry.QUADRATURES`).
     """
     n_x = round(slenderness * cells_through)
     y_nodes = np.linspace(-0.5, 0.5, cells_through + 1)
@@ -79,6 +85,7 @@ def cantilever_tip_deflection(
         Material(beta=1.0, bulk_ratio=bulk_ratio),
         [Dirichlet("left", (0, 1), clamp_u)],
         external_force=force,
+        quadrature=quadrature,
     )
     u, _ = NewtonSolver(residual_tol=1e-12).solve(op, op.free_vector(op.reference_positions()))
     x = op.positions(u)
