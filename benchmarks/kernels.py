@@ -27,6 +27,7 @@ gives the count); GFLOP/s is that estimate over the measured time.
 
     python benchmarks/kernels.py                       # default scene, serial and 2 threads
     python benchmarks/kernels.py --scene fig6a --threads 1 --json k.json --plot k.png
+    python benchmarks/kernels.py --set grid.quadrature=2x2    # the 2x2 Gauss rule
 """
 
 from __future__ import annotations
@@ -62,37 +63,42 @@ _POINT_HESSIAN = 75 + 464 + 22 * 64  # H_s, H_J combined, B^T H B, the rank upda
 _CENTRE_HESSIAN = 64 + 272  # B0^T H_J0 B0
 _LOCAL_ITERATION = 800  # centre stress and its 2 growth derivatives, the 2x2 update
 _STRESS_DX = 8 * 280  # the 8 node-coordinate derivatives of the centre stress
-_MIXED = 4 * 420  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
+_POINT_MIXED = 420  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
 _CONDENSE = 96 + 256  # dG/dx and the rank-2 update of the tangent
 
 
-def flop_estimate(kernel: str, growing_fraction: float, local_iterations: int = 2) -> float:
-    """Floating-point operations of one cell evaluation of ``kernel`` (plane strain).
+def flop_estimate(
+    kernel: str, growing_fraction: float, local_iterations: int = 2, n_gauss: int = 4
+) -> float:
+    """Floating-point operations of one cell evaluation of ``kernel`` (plane strain), with
+    ``n_gauss`` Gauss points per cell (4: the 2x2 rule, 2: the 1x2 rule).
 
-    energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual adds 4 x 216
-    (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss point 75 (H_s, H_J
-    combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the second-derivative terms in
-    (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800
+    With 4 points: energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual
+    adds 4 x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss
+    point 75 (H_s, H_J combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the
+    second-derivative terms in (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800
     per local Newton iteration (centre stress, its growth derivatives, the 2x2 update) and
-    for the tangent 2240 (the stress's x-derivatives), 1680 (d2E/dx dG, in the Gauss loop)
+    for the tangent 2240 (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop)
     and 352 (the condensation). ``growing_fraction`` of the cells are core cells.
     """
-    energy = _CENTRE_J0 + 4 * _POINT_ENERGY
-    residual = energy + 4 * _POINT_GRADIENT
-    tangent = residual + 4 * _POINT_HESSIAN + _CENTRE_HESSIAN
+    energy = _CENTRE_J0 + n_gauss * _POINT_ENERGY
+    residual = energy + n_gauss * _POINT_GRADIENT
+    tangent = residual + n_gauss * _POINT_HESSIAN + _CENTRE_HESSIAN
     local = local_iterations * _LOCAL_ITERATION
+    mixed = n_gauss * _POINT_MIXED
     return {
         "energy": energy,
         "residual": residual,
         "linearize": tangent,
         "step residual": residual + growing_fraction * local,
-        "step linearize": tangent + growing_fraction * (local + _STRESS_DX + _MIXED + _CONDENSE),
+        "step linearize": tangent + growing_fraction * (local + _STRESS_DX + mixed + _CONDENSE),
     }[kernel]
 
 
-def build(scene_name: str, parallel: bool, seed: int = 0):
-    """The operator, the growth step and two nearby deformed states of ``scene_name``."""
-    scene = load_scene(scene_name)
+def build(scene_name: str, parallel: bool, seed: int = 0, overrides=()):
+    """The operator (with the scene's Gauss rule), the growth step and two nearby deformed
+    states of ``scene_name`` with ``overrides`` (``KEY=VALUE``)."""
+    scene = load_scene(scene_name, overrides)
     setup, _ = build_setup(scene)
     grid = setup.grid
     op = HyperelasticOperator(
@@ -130,8 +136,8 @@ def evaluations(op, step, states):
     }
 
 
-def time_kernels(scene: str, parallel: bool, repeats: int) -> dict:
-    op, step, states, growing = build(scene, parallel)
+def time_kernels(scene: str, parallel: bool, repeats: int, overrides=()) -> dict:
+    op, step, states, growing = build(scene, parallel, overrides=overrides)
     results = {}
     for name, call in evaluations(op, step, states).items():
         call(0)  # untimed: compiles or loads the kernel
@@ -141,7 +147,7 @@ def time_kernels(scene: str, parallel: bool, repeats: int) -> dict:
             call(k)
             cpu.append(time.process_time() - c0)
             wall.append(time.perf_counter() - t0)
-        flops = flop_estimate(name, growing)
+        flops = flop_estimate(name, growing, n_gauss=op.geometry.n_gauss)
         ns = statistics.median(cpu) / op.grid.n_cells * 1e9
         results[name] = {
             "cpu_s": statistics.median(cpu),
@@ -151,7 +157,12 @@ def time_kernels(scene: str, parallel: bool, repeats: int) -> dict:
             "flops": flops,
             "gflops": flops / ns,
         }
-    return {"cells": op.grid.n_cells, "growing_fraction": growing, "kernels": results}
+    return {
+        "cells": op.grid.n_cells,
+        "growing_fraction": growing,
+        "quadrature": op.quadrature,
+        "kernels": results,
+    }
 
 
 def print_table(runs: dict) -> None:
@@ -199,16 +210,21 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=15, help="timed evaluations per median")
     parser.add_argument("--json", metavar="FILE", help="write the results to FILE")
     parser.add_argument("--plot", metavar="FILE", help="bar chart of ns per cell to FILE")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="scene override"
+    )
     args = parser.parse_args()
     numba.set_num_threads(1)
-    runs = {"serial": time_kernels(args.scene, False, args.repeats)}
+    runs = {"serial": time_kernels(args.scene, False, args.repeats, args.set)}
     if args.threads > 1:
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-        runs[f"{numba.get_num_threads()} threads"] = time_kernels(args.scene, True, args.repeats)
+        runs[f"{numba.get_num_threads()} threads"] = time_kernels(
+            args.scene, True, args.repeats, args.set
+        )
     cells, growing = runs["serial"]["cells"], runs["serial"]["growing_fraction"]
     print(
-        f"scene {args.scene}: {cells} cells, {growing:.0%} growing (core), "
-        f"numba {numba.__version__}"
+        f"scene {args.scene} {' '.join(args.set)}: {cells} cells, {growing:.0%} growing "
+        f"(core), {runs['serial']['quadrature']} Gauss rule, numba {numba.__version__}"
     )
     print_table(runs)
     print(

@@ -66,7 +66,7 @@ def matrices(scene_name: str, seed: int = 0, overrides=()) -> tuple[dict, object
     the operator (whose orderings the solvers take) and the number of unknowns."""
     setup, _ = build_setup(load_scene(scene_name, overrides))
     grid = setup.grid
-    op = HyperelasticOperator(grid, setup.material, setup.conditions, quadrature=setup.quadrature)
+    op = HyperelasticOperator(grid, setup.material, setup.conditions)
     cortex = grid.cell_material == CORTEX
     op.set_growth(1.0, np.where(cortex, 1.02, 1.0))
     u0 = op.free_vector(op.reference_positions())
