@@ -73,13 +73,13 @@ def flop_estimate(
     """Floating-point operations of one cell evaluation of ``kernel`` (plane strain), with
     ``n_gauss`` Gauss points per cell (4: the 2x2 rule, 2: the 1x2 rule).
 
-    With 4 points: energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual
-    adds 4 x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss
-    point 75 (H_s, H_J combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the
-    second-derivative terms in (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800
-    per local Newton iteration (centre stress, its growth derivatives, the 2x2 update) and
-    for the tangent 2240 (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop)
-    and 352 (the condensation). ``growing_fraction`` of the cells are core cells.
+    With 4 points: energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual adds 4
+    x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss point 75 (H_s,
+    H_J combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the second-derivative terms in
+    (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800 per
+    local Newton iteration (centre stress, its growth derivatives, the 2x2 update) and for the
+    tangent 2240 (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop) and 352
+    (the condensation). ``growing_fraction`` of the cells are core cells.
     """
     energy = _CENTRE_J0 + n_gauss * _POINT_ENERGY
     residual = energy + n_gauss * _POINT_GRADIENT
