@@ -14,7 +14,7 @@ Each row gives the fold amplitude at fixed τ before and after the snap, where t
 stopped, its cost, and the RMS distance of its deformed surface from the ``"minimize"``
 run's at the τ compared (over the largest surface deflection).
 
-Run: python scripts/snap_regularisation.py [--runs DIR] [--docs DIR] [--cells N]
+Run: python scripts/snap_regularisation.py [--runs DIR] [--docs DIR] [--cells N] [--set KEY=VALUE]
 [--budget SECONDS]
 """
 
@@ -33,6 +33,7 @@ parser.add_argument("--runs", default="gridfold-runs/regularisation", help="run 
 parser.add_argument("--docs", default="docs", help="where regularisation.md is")
 parser.add_argument("--cells", type=int, default=4, help="cells across the cortex")
 parser.add_argument("--budget", type=float, default=900.0, help="CPU seconds per run")
+parser.add_argument("--set", action="append", default=[], help="override for every run")
 args = parser.parse_args()
 runs, docs = Path(args.runs), Path(args.docs)
 
@@ -55,6 +56,7 @@ common = [
     "run.stop_fold_amplitude=null",
     f"run.tau_end={TAU_END}",
     f"run.snapshots=[{', '.join(map(str, SNAPSHOTS))}]",
+    *args.set,
 ]
 
 

@@ -138,3 +138,38 @@ def test_build_refuses_a_grid_larger_than_memory_at_once():
     with pytest.raises(SceneError, match="too large for this machine"):
         build_setup(scene)
     assert time.perf_counter() - start < 1.0
+
+
+@pytest.mark.parametrize(
+    ("name", "rule", "n_gauss"),
+    [("default", "1x2", 2), ("fig7_row2", "1x2", 2), ("fig8_row1", "2x2", 4)],
+)
+def test_auto_quadrature_is_1x2_in_plane_strain_and_2x2_on_the_meridian(name, rule, n_gauss):
+    """grid.quadrature = "auto": the operator of a run integrates the rectangle's and the
+    ellipse's cells with one point along the surface, the axisymmetric meridian's with 2x2;
+    "2x2" asked for is what the operator gets."""
+    from gridfold.growth import GrowthModel, StressDrivenGrowth
+
+    for asked, expected, points in (("auto", rule, n_gauss), ("2x2", "2x2", 4)):
+        setup, _ = build_setup(load_scene(name, [f"grid.quadrature={asked!r}"]))
+        assert setup.quadrature == expected
+        model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)
+        op = StressDrivenGrowth(model, setup.conditions, quadrature=setup.quadrature).op
+        assert (op.quadrature, op.geometry.n_gauss) == (expected, points)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("fig8_row1", "1x2"), ("slab_uniaxial", "1x2"), ("slab_uniaxial", "2x2"), ("default", "3x3")],
+)
+def test_a_quadrature_the_grid_has_not_is_refused_naming_the_key(name, value):
+    with pytest.raises(SceneError, match="grid.quadrature") as err:
+        load_scene(name, [f"grid.quadrature={value!r}"])
+    assert value in str(err.value)
+
+
+def test_an_axisymmetric_operator_refuses_the_1x2_rule():
+    """The meridian's mean dilatation needs r dA integrated exactly (2x2)."""
+    setup, _ = build_setup(load_scene("fig8_row1"))
+    with pytest.raises(ValueError, match="plane-strain grids"):
+        HyperelasticOperator(setup.grid, setup.material, setup.conditions, quadrature="1x2")

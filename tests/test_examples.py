@@ -51,15 +51,16 @@ def test_ex02_confined_layer():
 
 
 def test_ex03_cantilever():
-    """Second order without volumetric locking: observed order >= 1.7 at both bulk ratios
-    (1.81, 1.80 measured), and the nearly incompressible error within 15 % of the
-    compressible one at every resolution (ratio 1.11-1.13 measured)."""
+    """Second order without volumetric locking, with both Gauss rules: observed order >= 1.7
+    at both bulk ratios (1.80-1.90 measured), and the nearly incompressible error within
+    15 % of the compressible one at every resolution (ratio 1.03-1.13 measured)."""
     ex = load_example("ex03_cantilever")
     for order in ex.orders.values():
         assert order >= 1.7
-    ratio = ex.errors[1e4] / ex.errors[10.0]
-    assert np.all((ratio > 0.85) & (ratio < 1.15))
-    assert np.abs(ex.errors[10.0][-1]) < 0.005
+    for by_bulk in ex.errors.values():
+        ratio = by_bulk[1e4] / by_bulk[10.0]
+        assert np.all((ratio > 0.85) & (ratio < 1.15))
+        assert np.abs(by_bulk[10.0][-1]) < 0.005
 
 
 @pytest.mark.slow

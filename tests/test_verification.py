@@ -53,9 +53,9 @@ def test_confined_rectangle_matches_exact_homogeneous_solution(bulk_ratio, core_
     )
 
 
-def _relative_error(cells, bulk_ratio):
+def _relative_error(cells, bulk_ratio, quadrature="2x2"):
     exact = timoshenko_tip_deflection(1e-5, 10.0, 1.0, 1.0, bulk_ratio)
-    return abs(cantilever_tip_deflection(cells, bulk_ratio) / exact - 1)
+    return abs(cantilever_tip_deflection(cells, bulk_ratio, quadrature=quadrature) / exact - 1)
 
 
 @pytest.mark.parametrize(("cells", "bound"), [(4, 0.05), (8, 0.02)])
@@ -65,16 +65,20 @@ def test_cantilever_bending_at_near_incompressibility(cells, bound):
     assert _relative_error(cells, 1e4) < bound
 
 
+@pytest.mark.parametrize("quadrature", ["2x2", "1x2"])
 @pytest.mark.parametrize("cells", [4, 8])
-def test_cantilever_does_not_lock(cells):
+def test_cantilever_does_not_lock(cells, quadrature):
     """The error at kappa/mu = 1e4 is at most 1.5 times the error at kappa/mu = 10."""
-    assert _relative_error(cells, 1e4) <= 1.5 * _relative_error(cells, 10.0)
+    high = _relative_error(cells, 1e4, quadrature)
+    assert high <= 1.5 * _relative_error(cells, 10.0, quadrature)
 
 
-def test_cantilever_converges_at_second_order():
-    """Errors against Timoshenko for 4, 8, 16 cells: observed order ~2 (bilinear cells).
-    The exact plane solution differs from Timoshenko by 3 nu' P L/(10 E' t) (< 0.1 %), so
-    the fit uses errors above that floor."""
-    errors = np.array([_relative_error(n, 1e4) for n in (4, 8, 16)])
+@pytest.mark.parametrize("quadrature", ["2x2", "1x2"])
+def test_cantilever_converges_at_second_order(quadrature):
+    """Errors against Timoshenko for 4, 8, 16 cells: observed order ~2 (bilinear cells),
+    with either Gauss rule (the 1x2 one is the more flexible: +4.8 % against +3.2 % at 4
+    cells, examples/ex03_cantilever.py). The exact plane solution differs from Timoshenko
+    by 3 nu' P L/(10 E' t) (< 0.1 %), so the fit uses errors above that floor."""
+    errors = np.array([_relative_error(n, 1e4, quadrature) for n in (4, 8, 16)])
     order = np.polyfit(np.log([4, 8, 16]), np.log(errors), 1)[0]
     assert -2.4 < order < -1.6

@@ -175,9 +175,9 @@ class Grid:
     grading: float = key("geometric growth factor of cell size with depth in the core", 1.1, ge=1)
     aspect_ratio: float = key("tangential/radial size of the cortex cells", 1.0, gt=0)
     quadrature: Literal["auto", "2x2", "1x2"] = key(
-        "Gauss points of a cell, along x across the surface: 1x2 does not lock in bending "
-        "(auto: 1x2 on the rectangle and the ellipse, 2x2 on the ellipsoid's meridian; the "
-        "slab's hexahedra have 2x2x2; docs/time-accuracy.md)",
+        "Gauss rule of the cells, points along the surface x across it; 1x2 does not lock "
+        "in bending (auto: 1x2 on the rectangle and the ellipse, 2x2 on the ellipsoid's "
+        "meridian; the slab's hexahedra have 2x2x2; docs/time-accuracy.md)",
         "auto",
     )
 
