@@ -163,7 +163,7 @@ def test_auto_quadrature_is_1x2_in_plane_strain_and_2x2_on_the_meridian(name, ru
     [("fig8_row1", "1x2"), ("slab_uniaxial", "1x2"), ("slab_uniaxial", "2x2"), ("default", "3x3")],
 )
 def test_a_quadrature_the_grid_has_not_is_refused_naming_the_key(name, value):
-    with pytest.raises(SceneError, match="grid.quadrature") as err:
+    with pytest.raises(SceneError, match=r"grid\.quadrature") as err:
         load_scene(name, [f"grid.quadrature={value!r}"])
     assert value in str(err.value)
 
