@@ -142,15 +142,18 @@ def test_build_refuses_a_grid_larger_than_memory_at_once():
 
 @pytest.mark.parametrize(
     ("name", "rule", "n_gauss"),
-    [("default", "1x2", 2), ("fig7_row2", "1x2", 2), ("fig8_row1", "2x2", 4)],
+    [("default", "1x2", 2), ("fig7_row2", "2x2", 4), ("fig8_row1", "2x2", 4)],
 )
-def test_auto_quadrature_is_1x2_in_plane_strain_and_2x2_on_the_meridian(name, rule, n_gauss):
-    """grid.quadrature = "auto": the operator of a run integrates the rectangle's and the
-    ellipse's cells with one point along the surface, the axisymmetric meridian's with 2x2;
-    "2x2" asked for is what the operator gets."""
+def test_auto_quadrature_is_1x2_on_the_rectangle_and_2x2_on_the_curved_grids(name, rule, n_gauss):
+    """grid.quadrature = "auto": the operator of a run integrates the rectangle's cells with
+    one point along the surface, the ellipse's and the meridian's with 2x2; a rule asked for
+    is what the operator gets."""
     from gridfold.growth import GrowthModel, StressDrivenGrowth
 
-    for asked, expected, points in (("auto", rule, n_gauss), ("2x2", "2x2", 4)):
+    asked_rules = [("auto", rule, n_gauss), ("2x2", "2x2", 4)]
+    if name != "fig8_row1":
+        asked_rules.append(("1x2", "1x2", 2))
+    for asked, expected, points in asked_rules:
         setup, _ = build_setup(load_scene(name, [f"grid.quadrature={asked!r}"]))
         assert setup.quadrature == expected
         model = GrowthModel(setup.grid, setup.material, setup.law, setup.effects)

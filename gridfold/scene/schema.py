@@ -176,7 +176,7 @@ class Grid:
     aspect_ratio: float = key("tangential/radial size of the cortex cells", 1.0, gt=0)
     quadrature: Literal["auto", "2x2", "1x2"] = key(
         "Gauss rule of the cells, points along the surface x across it; 1x2 does not lock "
-        "in bending (auto: 1x2 on the rectangle and the ellipse, 2x2 on the ellipsoid's "
+        "in bending (auto: 1x2 on the rectangle, 2x2 on the ellipse and the ellipsoid's "
         "meridian; the slab's hexahedra have 2x2x2; docs/time-accuracy.md)",
         "auto",
     )

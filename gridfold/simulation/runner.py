@@ -259,7 +259,7 @@ class GrowthSetup:
     quadrature: str = "2x2"
     """The cells' Gauss rule: ``"2x2"`` or ``"1x2"`` on the 2D grids
     (:data:`~gridfold.mechanics.geometry.QUADRATURES`), ``"2x2x2"`` on the slab. A scene
-    (``grid.quadrature = "auto"``) gives ``"1x2"`` on the plane-strain grids; a setup made
+    (``grid.quadrature = "auto"``) gives ``"1x2"`` on the rectangle; a setup made
     by hand has the operator's default, 2x2, unless told."""
 
 
