@@ -138,9 +138,10 @@ class Geometry:
 
 
 #: What ``[grid] preset`` supplies, for keys the scene leaves out (or null). Measured by
-#: benchmarks/accuracy_cost.py (docs/accuracy-cost.md) on the paper's rectangle: λ (sulci
-#: located between nodes) within 10 % ("quick"), 3 % ("default") and 1 % ("publication") of
-#: the converged value; the node-based λ that measure_folds reports misses 3 % at "default".
+#: benchmarks/accuracy_cost.py (docs/accuracy-cost.md) on the paper's rectangle with its
+#: default 1x2 cells, to a fold of 0.5 h: λ (sulci located between nodes) within 0.2 %
+#: ("quick"), 0.7 % ("default") and 0.5 % ("publication") of the reference run, the onset
+#: within 0.4 %, 0.2 % and 0.1 %.
 GRID_PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"cells_per_thickness": 2},
     "default": {"cells_per_thickness": 4},
