@@ -32,8 +32,8 @@ def grid_quadrature(kind: str, quadrature: str) -> str:
     """The Gauss rule of the cells of a ``kind`` grid for ``grid.quadrature``: ``"auto"`` is
     the 1x2 rule on the rectangle (no bending locking, docs/time-accuracy.md), 2x2 on the
     ellipse (where the 1x2 rule's creases snap at more cost: figure 7 row 3 ran out of its
-    600 CPU s at tau = 0.94 of 1.2) and on the axisymmetric meridian (whose mean dilatation
-    needs it), and the slab's 2x2x2."""
+    600 CPU s at tau = 0.94 of 1.2, where 2x2 reached 1.2 in 537 s) and on the axisymmetric
+    meridian (whose mean dilatation needs it), and the slab's 2x2x2."""
     if kind == "slab":
         return "2x2x2"
     if quadrature == "auto":
