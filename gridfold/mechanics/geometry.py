@@ -54,8 +54,9 @@ class CellGeometry:
     inverse_radius : numpy.ndarray
         1/P at the points (zeros in plane strain), (n_cells, n_gauss + 1).
     volume : numpy.ndarray
-        Reference volume of each cell (area, or volume per radian), (n_cells,): the exact
-        one, whatever the rule.
+        Reference volume of each cell (area, or volume per radian), (n_cells,): exact with
+        either rule (the Jacobian of a bilinear cell is linear; the 1x2 rule is refused on
+        axisymmetric grids).
     quadrature : str
         The Gauss rule, a key of :data:`QUADRATURES`.
     """
@@ -77,6 +78,15 @@ class CellGeometry:
         """The geometry of ``grid``'s cells with the Gauss rule ``quadrature``."""
         if quadrature not in QUADRATURES:
             msg = f"grid.quadrature must be one of {list(QUADRATURES)}, got {quadrature!r}"
+            raise ValueError(msg)
+        if quadrature != "2x2" and grid.axisymmetric:
+            # the 1x2 rule does not integrate r dA exactly: the weights would not sum to the
+            # volume, Jbar would not be the cells' volume ratio, and a uniform pressure would
+            # not be in equilibrium at the axis (docs/curved-grids.md)
+            msg = (
+                f"grid.quadrature = {quadrature!r} is for plane-strain grids; an axisymmetric "
+                "grid uses '2x2'"
+            )
             raise ValueError(msg)
         gauss_points, unit_weights = QUADRATURES[quadrature]
         n_gauss = len(unit_weights)
@@ -106,18 +116,6 @@ class CellGeometry:
             np.ascontiguousarray(grads),
             np.ascontiguousarray(weights),
             inverse_radius,
-            _exact_volumes(xe, grid.axisymmetric),
+            weights.sum(axis=1),
             quadrature,
         )
-
-
-def _exact_volumes(xe: np.ndarray, axisymmetric: bool) -> np.ndarray:
-    """Reference area (or volume per radian, ``int P dA``) of every cell, (n_cells,): the
-    2x2 rule integrates both exactly, whatever rule the energy uses."""
-    points, unit_weights = QUADRATURES["2x2"]
-    values, ref_grads = shape_functions(points)
-    jac = np.einsum("cai,qak->cqik", xe, ref_grads)
-    weights = np.abs(jac[..., 0, 0] * jac[..., 1, 1] - jac[..., 0, 1] * jac[..., 1, 0])
-    if axisymmetric:
-        weights = weights * np.einsum("qa,ca->cq", values, xe[..., 0])
-    return weights @ unit_weights

@@ -100,14 +100,6 @@ class HyperelasticOperator:
         contact: SurfaceContact | None = None,
         quadrature: str = "2x2",
     ):
-        if quadrature != "2x2" and grid.axisymmetric:
-            # the 1x2 rule does not integrate r dA exactly: Jbar would no longer be the
-            # cells' volume ratio, and a uniform pressure no longer in equilibrium at the axis
-            msg = (
-                f"grid.quadrature = {quadrature!r} is for plane-strain grids; an axisymmetric "
-                "grid uses '2x2'"
-            )
-            raise ValueError(msg)
         self.grid = grid
         self.material = material
         self.conditions = list(conditions)

@@ -218,9 +218,7 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     n_pts = cell_data.shape_values
     inv_radius = cell_data.inverse_radius
     weights = cell_data.weights
-    total = 0.0
-    for q in range(weights.shape[0]):
-        total += weights[q]
+    total = weights.sum()
     jbar = 0.0
     djbar_x[:] = 0.0
     for q in range(weights.shape[0]):
@@ -240,9 +238,7 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
     """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
     (``weights`` (n_gauss,): the cell's Gauss weights)."""
-    total = 0.0
-    for q in range(weights.shape[0]):
-        total += weights[q]
+    total = weights.sum()
     for q in range(weights.shape[0]):
         add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
