@@ -20,7 +20,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import jit, stack_empty, unowned
-from ..mechanics.growth_derivatives import StressScratch, centre_stress_derivatives
+from ..mechanics.growth_derivatives import centre_stress_derivatives
 from ..mechanics.kernels import (
     buffer_row,
     cell_energy_mixed,
@@ -69,7 +69,7 @@ class GrowthStepData(NamedTuple):
     source_increment: np.ndarray
 
 
-@jit
+@jit(inline="always")
 def local_residual_jacobian(
     log_growth,
     log_growth_start,
@@ -119,7 +119,7 @@ def local_residual_jacobian(
     return max(abs(local_residual[0]), abs(local_residual[1]))
 
 
-@jit
+@jit(inline="always")
 def damped_local_step(log_growth, jac_inv, local_residual):
     """The Newton update of the local equations, damped to |d log G| <= 0.5, in place."""
     delta0 = -(jac_inv[0, 0] * local_residual[0] + jac_inv[0, 1] * local_residual[1])
@@ -129,7 +129,7 @@ def damped_local_step(log_growth, jac_inv, local_residual):
     log_growth[1] += scale * delta1
 
 
-@jit
+@jit(inline="always")
 def add_condensed_growth(jac_inv, d_dx, step, growth_r, growth_t, mixed, hess, dgdx):
     """``hess`` (n, n) += (d2E/dx dG) dG/dx, the condensed part of the tangent of a growing
     cell, with ``dG/dx = diag(G) (dr/dL)^-1 (dtau / (4 mu_f Gamma)) dsigma/dx``; ``mixed``
@@ -147,7 +147,7 @@ def add_condensed_growth(jac_inv, d_dx, step, growth_r, growth_t, mixed, hess, d
             hess[r, c] += mixed[r, 0] * dgdx[0, c] + mixed[r, 1] * dgdx[1, c]
 
 
-@jit
+@jit(inline="always")
 def local_growth_update(
     xe, cell_data, log_growth_start, step, target_t, source_dtau, log_growth, jac_inv, d_dx, want_dx
 ):
@@ -165,29 +165,13 @@ def local_growth_update(
     dalpha_x = stack_empty(8)
     f = stack_empty(5)
     alpha = centre_deformation_into(f, xe, cell_data, b, dalpha_x, want_dx)
-    scratch = StressScratch(  # on this frame's stack, as new_stress_scratch() on the heap
-        stack_empty((2, 2)),
-        stack_empty((3, 3)),
-        stack_empty((3, 3)),
-        stack_empty((3, 3)),
-        stack_empty((3, 3)),
-        stack_empty((2, 2)),
-        stack_empty(2),
-        stack_empty(2),
-        stack_empty(5),
-        stack_empty((2, 2)),
-        stack_empty((3, 3)),
-        stack_empty((3, 3)),
-        stack_empty((2, 2)),
-        stack_empty((2, 2)),
-    )
     d_dgrowth = stack_empty((2, 2))
     local_residual = stack_empty(2)
     norm_old = np.inf
     for _ in range(LOCAL_MAX_ITERATIONS):
         gr, gt = np.exp(log_growth[0]), np.exp(log_growth[1])
         srr, stt = centre_stress_derivatives(
-            cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, False, scratch
+            cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, False
         )
         if not np.isfinite(srr):
             return INVERTED
@@ -208,7 +192,7 @@ def local_growth_update(
         if norm < LOCAL_TOLERANCE:
             if want_dx:  # dsigma/dx at the solution, once
                 centre_stress_derivatives(
-                    cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, True, scratch
+                    cell_data, f, b, alpha, dalpha_x, gr, gt, d_dx, d_dgrowth, True
                 )
             return OK
         if norm > norm_old and norm > 1e3 * LOCAL_TOLERANCE:

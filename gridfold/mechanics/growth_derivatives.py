@@ -21,60 +21,11 @@ Both are exact (analytic) derivatives, checked against central finite difference
 kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``.
 """
 
-from typing import NamedTuple
-
 import numpy as np
 
 from .._jit import jit
 from .kernels import cell_energy_mixed
-from .primitives import (
-    cauchy_stress,
-    centre_deformation,
-    elastic_deformation,
-    planar_tensor,
-)
-
-
-class StressScratch(NamedTuple):
-    """Temporaries of :func:`centre_stress_derivatives` (:func:`new_stress_scratch`), made once
-    per cell by the local growth iterations instead of once per iteration (an allocation costs
-    more than much of the arithmetic)."""
-
-    ginv: np.ndarray  # (2, 2)
-    fe: np.ndarray  # (3, 3)
-    fe_u: np.ndarray  # (3, 3)
-    bl: np.ndarray  # (3, 3)
-    sig: np.ndarray  # (3, 3)
-    mv: np.ndarray  # (2, 2)
-    sigma: np.ndarray  # (2,)
-    msq: np.ndarray  # (2,)
-    df: np.ndarray  # (5,)
-    dginv: np.ndarray  # (2, 2)
-    dfe: np.ndarray  # (3, 3)
-    dbl: np.ndarray  # (3, 3)
-    dsig: np.ndarray  # (2, 2)
-    dmv: np.ndarray  # (2, 2)
-
-
-@jit
-def new_stress_scratch() -> StressScratch:
-    """A fresh :class:`StressScratch` (uninitialised)."""
-    return StressScratch(
-        np.empty((2, 2)),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty((2, 2)),
-        np.empty(2),
-        np.empty(2),
-        np.empty(5),
-        np.empty((2, 2)),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty((2, 2)),
-        np.empty((2, 2)),
-    )
+from .primitives import centre_deformation
 
 
 @jit
@@ -167,17 +118,9 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
 
     Notes
     -----
-    Forward-mode differentiation by hand along 10 seed directions (8 node coordinates, then
-    G_r, G_t). For a direction ``v``: ``df = B v_x`` (the centre operator, linear in x), and
-    ``dG^-1 = -(v_r/G_r^2) e_r e_r^T - (v_t/G_t^2) e_t e_t^T``; then
-
-        dF* = dF G^-1 + F dG^-1,  dF*_33 = dF_33/G_t - F_33 v_t/G_t^2 (axisymmetric),
-        dJ* = d(det2) F*_33 + det2 dF*_33,  db = dF* F*^T + F* dF*^T,
-        dsigma = d(iso) b + iso db + (kappa dJ* - (d(iso) tr b + iso tr db)/3) I,
-                 iso = mu J*^(-5/3),  d(iso) = -(5/3) iso dJ*/J*,
-        dsigma_rr = (2 dm.sigma.m + m.dsigma.m)/|m|^2 - 2 sigma_rr (m.dm)/|m|^2,  m = F e_r,
-
-    where ``dm = dF e_r`` is zero along the growth directions.
+    The stress is taken in closed form in the stretches along e_r and e_t
+    (:func:`centre_stress_derivatives`), and differentiated by hand along the 8 node
+    coordinates (``dF = B v``, linear in x; axisymmetric also ``dalpha``) and G_r, G_t.
     """
     b = np.empty((5, 8))
     dalpha_x = np.empty(8)
@@ -193,18 +136,30 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
         d_dx,
         d_dgrowth,
         want_dx,
-        new_stress_scratch(),
     )
 
 
-@jit(inline="always")  # its scratch tuple passed without reference counting per call
+@jit(inline="always")
 def centre_stress_derivatives(
-    cell_data, f, b, alpha, dalpha_x, growth_r, growth_t, d_dx, d_dgrowth, want_dx, scratch
+    cell_data, f, b, alpha, dalpha_x, growth_r, growth_t, d_dx, d_dgrowth, want_dx
 ):
     """:func:`cell_centre_stress_derivatives` from the cell's centre deformation ``f``, ``b``,
     ``alpha``, ``dalpha_x`` (:func:`~gridfold.mechanics.primitives.centre_deformation`): the
-    part that depends on the growth, repeated by the local growth iterations of one cell;
-    ``scratch`` is a :class:`StressScratch`."""
+    part that depends on the growth, repeated by the local growth iterations of one cell.
+
+    Closed form in the stretches along the growth axes: with ``m_r = F e_r``,
+    ``m_t = F e_t`` (e_r, e_t orthonormal), ``a = |m_r|^2``, ``c = m_r.m_t``, ``d = |m_t|^2``,
+    ``u = G_r^-2``, ``v = G_t^-2`` and ``F* = alpha F G^-1``,
+
+        b* = alpha^2 (u m_r m_r^T + v m_t m_t^T)  (in plane),   b*_33 = F*_33^2,
+        J* = alpha^2 det(F) F*_33 / (G_r G_t),   tr b* = alpha^2 (a u + d v) + b*_33,
+        sigma_rr = iso (alpha^2 (a u + c^2 v / a) - tr b*/3) + kappa (J* - 1),
+        sigma_tt = iso (alpha^2 (d v + c^2 u / d) - tr b*/3) + kappa (J* - 1),
+
+    ``iso = mu J*^(-5/3)`` (eq 2 projected on ``n_r = m_r/|m_r|``: ``m_r.b*.m_r = alpha^2
+    (a^2 u + c^2 v)``). Its derivatives are those of these scalars: a few dozen operations
+    per direction instead of the 3x3 products of the matrix form
+    (:func:`~gridfold.mechanics.kernels.centre_stress`, which the tests compare it with)."""
     axisymmetric = cell_data.axisymmetric
     e_r = cell_data.radial_direction
     e_t = cell_data.tangential_direction
@@ -214,103 +169,82 @@ def centre_stress_derivatives(
         d_dx[:, :] = np.nan
         d_dgrowth[:, :] = np.nan
         return np.nan, np.nan
+    mr0 = f[0] * e_r[0] + f[1] * e_r[1]
+    mr1 = f[2] * e_r[0] + f[3] * e_r[1]
+    mt0 = f[0] * e_t[0] + f[1] * e_t[1]
+    mt1 = f[2] * e_t[0] + f[3] * e_t[1]
+    a = mr0 * mr0 + mr1 * mr1
+    c = mr0 * mt0 + mr1 * mt1
+    d = mt0 * mt0 + mt1 * mt1
+    det2 = f[0] * f[3] - f[1] * f[2]
     inv_gr = 1.0 / growth_r
     inv_gt = 1.0 / growth_t
-    ginv = scratch.ginv
-    planar_tensor(inv_gr, inv_gt, e_r, e_t, ginv)
-    fe = scratch.fe
-    elastic_deformation(f, ginv, inv_gt, axisymmetric, fe)
-    fe_u = scratch.fe_u  # F G^-1 before the F-bar scaling
-    fe_u[:, :] = fe
-    if axisymmetric:
-        for i in range(3):
-            for k in range(3):
-                fe[i, k] *= alpha
-    det2 = fe[0, 0] * fe[1, 1] - fe[0, 1] * fe[1, 0]
-    jac = det2 * fe[2, 2]
+    u = inv_gr * inv_gr
+    v = inv_gt * inv_gt
+    alpha2 = alpha * alpha
+    fe33 = alpha * f[4] * inv_gt if axisymmetric else 1.0
+    be33 = fe33 * fe33
+    jac_plane = alpha2 * det2 * inv_gr * inv_gt  # det of the in-plane F*
+    jac = jac_plane * fe33
     if not jac > 0.0:
         d_dx[:, :] = np.nan
         d_dgrowth[:, :] = np.nan
         return np.nan, np.nan
-    bl = scratch.bl
-    sig = scratch.sig
-    _, iso, i1 = cauchy_stress(fe, mu, kappa, bl, sig)
-    # unnormalised directions m = F e (columns: r, t)
-    mv = scratch.mv
-    for i in range(2):
-        mv[i, 0] = f[2 * i] * e_r[0] + f[2 * i + 1] * e_r[1]
-        mv[i, 1] = f[2 * i] * e_t[0] + f[2 * i + 1] * e_t[1]
-    sigma = scratch.sigma
-    msq = scratch.msq
-    for c in range(2):
-        msq[c] = mv[0, c] ** 2 + mv[1, c] ** 2
-        acc = 0.0
-        for i in range(2):
-            for j in range(2):
-                acc += mv[i, c] * sig[i, j] * mv[j, c]
-        sigma[c] = acc / msq[c]
+    iso = mu * jac ** (-5.0 / 3.0)
+    trace = alpha2 * (a * u + d * v) + be33
+    q_r = a * u + c * c * v / a
+    q_t = d * v + c * c * u / d
+    dev_r = alpha2 * q_r - trace / 3.0
+    dev_t = alpha2 * q_t - trace / 3.0
+    sigma_rr = iso * dev_r + kappa * (jac - 1.0)
+    sigma_tt = iso * dev_t + kappa * (jac - 1.0)
 
-    df = scratch.df
-    dginv = scratch.dginv
-    dfe = scratch.dfe
-    dfe[:, :] = 0.0
-    dbl = scratch.dbl
-    dsig = scratch.dsig
-    dmv = scratch.dmv
-    for v in range(0 if want_dx else 8, 10):
-        # seed: node coordinate v (< 8), G_r (8) or G_t (9)
-        vr = 1.0 if v == 8 else 0.0
-        vt = 1.0 if v == 9 else 0.0
-        for i in range(5):
-            df[i] = b[i, v] if v < 8 else 0.0
-        planar_tensor(-vr * inv_gr * inv_gr, -vt * inv_gt * inv_gt, e_r, e_t, dginv)
-        for i in range(2):
-            for k in range(2):
-                dfe[i, k] = (
-                    df[2 * i] * ginv[0, k]
-                    + df[2 * i + 1] * ginv[1, k]
-                    + f[2 * i] * dginv[0, k]
-                    + f[2 * i + 1] * dginv[1, k]
-                )
+    # growth directions: dJ*/dG_r = -J*/G_r, dJ*/dG_t = -J*/G_t (-2 J*/G_t axisymmetric)
+    du = -2.0 * u * inv_gr
+    dv = -2.0 * v * inv_gt
+    djac_r = -jac * inv_gr
+    djac_t = -jac * inv_gt * (2.0 if axisymmetric else 1.0)
+    dbe33_t = -2.0 * be33 * inv_gt if axisymmetric else 0.0
+    dtrace_r = alpha2 * a * du
+    dtrace_t = alpha2 * d * dv + dbe33_t
+    diso_r = -(5.0 / 3.0) * iso * djac_r / jac
+    diso_t = -(5.0 / 3.0) * iso * djac_t / jac
+    d_dgrowth[0, 0] = diso_r * dev_r + iso * (alpha2 * a * du - dtrace_r / 3.0) + kappa * djac_r
+    d_dgrowth[0, 1] = (
+        diso_t * dev_r + iso * (alpha2 * c * c / a * dv - dtrace_t / 3.0) + kappa * djac_t
+    )
+    d_dgrowth[1, 0] = (
+        diso_r * dev_t + iso * (alpha2 * c * c / d * du - dtrace_r / 3.0) + kappa * djac_r
+    )
+    d_dgrowth[1, 1] = diso_t * dev_t + iso * (alpha2 * d * dv - dtrace_t / 3.0) + kappa * djac_t
+    if not want_dx:
+        return sigma_rr, sigma_tt
+    # node-coordinate directions: df = b[:, k] (F is linear in x), dalpha = dalpha_x[k]
+    plane = alpha2 * inv_gr * inv_gt
+    for k in range(8):
+        dmr0 = b[0, k] * e_r[0] + b[1, k] * e_r[1]
+        dmr1 = b[2, k] * e_r[0] + b[3, k] * e_r[1]
+        dmt0 = b[0, k] * e_t[0] + b[1, k] * e_t[1]
+        dmt1 = b[2, k] * e_t[0] + b[3, k] * e_t[1]
+        da = 2.0 * (mr0 * dmr0 + mr1 * dmr1)
+        dc = mr0 * dmt0 + mr1 * dmt1 + mt0 * dmr0 + mt1 * dmr1
+        dd = 2.0 * (mt0 * dmt0 + mt1 * dmt1)
+        ddet2 = b[0, k] * f[3] + f[0] * b[3, k] - b[1, k] * f[2] - f[1] * b[2, k]
         if axisymmetric:
-            dfe[2, 2] = df[4] * inv_gt - vt * f[4] * inv_gt * inv_gt
-            da = dalpha_x[v] if v < 8 else 0.0
-            for i in range(3):
-                for k in range(3):
-                    dfe[i, k] = alpha * dfe[i, k] + da * fe_u[i, k]
-        ddet2 = (
-            dfe[0, 0] * fe[1, 1]
-            + fe[0, 0] * dfe[1, 1]
-            - dfe[0, 1] * fe[1, 0]
-            - fe[0, 1] * dfe[1, 0]
-        )
-        djac = ddet2 * fe[2, 2] + det2 * dfe[2, 2]
-        for i in range(3):
-            for j in range(3):
-                acc = 0.0
-                for k in range(3):
-                    acc += dfe[i, k] * fe[j, k] + fe[i, k] * dfe[j, k]
-                dbl[i, j] = acc
-        di1 = dbl[0, 0] + dbl[1, 1] + dbl[2, 2]
+            dfe33 = (dalpha_x[k] * f[4] + alpha * b[4, k]) * inv_gt
+            dalpha2 = 2.0 * alpha * dalpha_x[k]
+        else:
+            dfe33 = 0.0
+            dalpha2 = 0.0
+        djac = (dalpha2 * det2 * inv_gr * inv_gt + plane * ddet2) * fe33 + jac_plane * dfe33
+        dtrace = dalpha2 * (a * u + d * v) + alpha2 * (u * da + v * dd) + 2.0 * fe33 * dfe33
+        dq_r = u * da + v * (2.0 * c * dc - c * c * da / a) / a
+        dq_t = v * dd + u * (2.0 * c * dc - c * c * dd / d) / d
         diso = -(5.0 / 3.0) * iso * djac / jac
-        for i in range(2):
-            for j in range(2):
-                dsig[i, j] = diso * bl[i, j] + iso * dbl[i, j]
-            dsig[i, i] += kappa * djac - (diso * i1 + iso * di1) / 3.0
-        for i in range(2):
-            dmv[i, 0] = df[2 * i] * e_r[0] + df[2 * i + 1] * e_r[1]
-            dmv[i, 1] = df[2 * i] * e_t[0] + df[2 * i + 1] * e_t[1]
-        for c in range(2):
-            acc = 0.0
-            mdm = 0.0
-            for i in range(2):
-                mdm += mv[i, c] * dmv[i, c]
-                for j in range(2):
-                    acc += 2.0 * dmv[i, c] * sig[i, j] * mv[j, c]
-                    acc += mv[i, c] * dsig[i, j] * mv[j, c]
-            deriv = (acc - 2.0 * sigma[c] * mdm) / msq[c]
-            if v < 8:
-                d_dx[c, v] = deriv
-            else:
-                d_dgrowth[c, v - 8] = deriv
-    return sigma[0], sigma[1]
+        d_dx[0, k] = (
+            diso * dev_r + iso * (dalpha2 * q_r + alpha2 * dq_r - dtrace / 3.0) + kappa * djac
+        )
+        d_dx[1, k] = (
+            diso * dev_t + iso * (dalpha2 * q_t + alpha2 * dq_t - dtrace / 3.0) + kappa * djac
+        )
+    return sigma_rr, sigma_tt

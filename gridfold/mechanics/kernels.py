@@ -43,7 +43,7 @@ from .._jit import jit, stack_empty, unowned
 from .kernel_data import CellKernelData
 from .primitives import (  # CENTRE and mean_dilatation: part of this module's interface too
     CENTRE,  # noqa: F401
-    add_btab,
+    add_btab_upper,
     add_mean_dilatation_hessian,
     bt_vector,
     cauchy_stress,
@@ -53,6 +53,7 @@ from .primitives import (  # CENTRE and mean_dilatation: part of this module's i
     growth_constants,
     invariant_derivatives,
     mean_dilatation,  # noqa: F401
+    mirror_upper,
     planar_tensor,
     point_operator_into,
 )
@@ -126,7 +127,7 @@ def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     return phi, dphi, d2phi
 
 
-@jit
+@jit(inline="always")
 def cell_view(grid_data, cell):
     """The :class:`~gridfold.mechanics.kernel_data.CellKernelData` of ``cell`` (views)."""
     return CellKernelData(
@@ -142,7 +143,7 @@ def cell_view(grid_data, cell):
     )
 
 
-@jit
+@jit(inline="always")
 def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, powers):
     """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
     (``det_growth``) at fixed
@@ -175,7 +176,7 @@ def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, power
     return d_s, d_j, d_j0
 
 
-@jit
+@jit(inline="always")
 def growth_metric_derivatives(growth_r, growth_t, e_r, e_t, axisymmetric, dm, dg33_inv2, d_det):
     """The derivatives in (G_r, G_t) of the growth data of the energy: ``dm`` (2, 2, 2) of the
     metric ``M = G^-T G^-1`` (last index: G_r, G_t), ``dg33_inv2`` (2,) of ``G_33^-2`` (zero
@@ -286,6 +287,10 @@ def cell_energy_mixed(
     htot = stack_empty((5, 5))
     f = stack_empty(5)
     weight_dphi_dj0 = 0.0
+    weight_h_j0j0 = 0.0
+    cross_j0 = stack_empty(8)  # sum_q w_q (phi_sJ0 ds_x + phi_JJ0 dJ_x)
+    if want_hess:
+        cross_j0[:] = 0.0
     powers = cell_powers(jac0, mu, det_growth, a)
     for q in range(weights.shape[0]):
         point_operator_into(f, b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
@@ -324,27 +329,32 @@ def cell_energy_mixed(
             for r in range(8):
                 grad[r] += w * (d_s * ds_x[r] + d_j * dj_x[r] + d_j0 * dj0_x[r])
         if want_hess:
+            # the terms in (s, J) go through f-space, B^T (...) B: ds_x = B^T ds; those with
+            # J0 are the same x-vector dJ0/dx at every point, summed over the points below
             weight_dphi_dj0 += w * d_j0
+            weight_h_j0j0 += w * h_j0j0
+            for r in range(8):
+                cross_j0[r] += w * (h_sj0 * ds_x[r] + h_jj0 * dj_x[r])
             for i in range(5):
                 for j in range(5):
-                    htot[i, j] = d_s * hs[i, j] + d_j * hj[i, j]
-            add_btab(b, htot, w, hess)
-            for r in range(8):
-                v0, v1, v2 = ds_x[r], dj_x[r], dj0_x[r]
-                for c in range(8):
-                    u0, u1, u2 = ds_x[c], dj_x[c], dj0_x[c]
-                    hess[r, c] += w * (
-                        h_sj * (v0 * u1 + v1 * u0)
-                        + h_sj0 * (v0 * u2 + v2 * u0)
-                        + h_jj * v1 * u1
-                        + h_jj0 * (v1 * u2 + v2 * u1)
-                        + h_j0j0 * v2 * u2
+                    htot[i, j] = (
+                        d_s * hs[i, j]
+                        + d_j * hj[i, j]
+                        + h_sj * (ds[i] * dj[j] + dj[i] * ds[j])
+                        + h_jj * dj[i] * dj[j]
                     )
+            add_btab_upper(b, htot, w, hess)
     if want_hess:
+        for r in range(8):
+            v = dj0_x[r]
+            z = cross_j0[r]
+            for c in range(r, 8):
+                hess[r, c] += z * dj0_x[c] + v * (cross_j0[c] + weight_h_j0j0 * dj0_x[c])
         if axisymmetric:
             add_mean_dilatation_hessian(bq, hjq, weights, weight_dphi_dj0, hess)
         else:
-            add_btab(b0, hj0, weight_dphi_dj0, hess)
+            add_btab_upper(b0, hj0, weight_dphi_dj0, hess)
+        mirror_upper(hess)  # every part above is symmetric: only c >= r was added
     return energy
 
 
@@ -354,7 +364,7 @@ def gather_cell(x, connectivity, cell):
     return gather_cell_into(np.empty((4, 2)), x, connectivity, cell)
 
 
-@jit
+@jit(inline="always")
 def gather_cell_into(xe, x, connectivity, cell):
     """:func:`gather_cell` into ``xe`` (4, 2); returns ``xe``."""
     for node in range(4):
@@ -363,7 +373,7 @@ def gather_cell_into(xe, x, connectivity, cell):
     return xe
 
 
-@jit
+@jit(inline="always")
 def scatter_cell(
     cell, connectivity, free_index, csr_positions, grad, hess, want_hess, residual, csr_values
 ):

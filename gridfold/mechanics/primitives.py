@@ -6,7 +6,7 @@
 * :func:`point_operator`: ``f = (F11, F12, F21, F22, F33)`` at one point and ``B = df/dx_e``;
 * :func:`invariant_derivatives`: ``s = |F G^-1|^2`` and ``J = det F`` with their
   f-derivatives;
-* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops;
+* :func:`bt_vector`, :func:`add_btab_upper`: ``B^T v`` and ``B^T A B`` in plain loops;
 * :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
   derivatives;
 * :func:`growth_constants`: ``det G``, ``G_33^-2`` and the exponents of the potential;
@@ -99,8 +99,10 @@ def invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
 
 
 @jit(inline="always")
-def add_btab(b, mat, scale, out):
-    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
+def add_btab_upper(b, mat, scale, out):
+    """The upper triangle (column >= row) of out += scale * b.T @ mat @ b, for b (5, 8) and
+    a symmetric mat (5, 5), in plain loops (no BLAS call); the caller mirrors it once all
+    symmetric parts are added (:func:`mirror_upper`), which halves the work."""
     mat_b = stack_empty((5, 8))
     mat_b[:, :] = 0.0
     for i in range(5):
@@ -113,8 +115,16 @@ def add_btab(b, mat, scale, out):
         for r in range(8):
             bir = b[i, r] * scale
             if bir != 0.0:
-                for c in range(8):
+                for c in range(r, 8):
                     out[r, c] += bir * mat_b[i, c]
+
+
+@jit(inline="always")
+def mirror_upper(out):
+    """Copy the upper triangle of the square ``out`` to its lower one."""
+    for r in range(out.shape[0]):
+        for c in range(r):
+            out[r, c] = out[c, r]
 
 
 @jit(inline="always")
@@ -156,7 +166,7 @@ def growth_constants(growth_r, growth_t, axisymmetric):
     return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
 
 
-@jit
+@jit(inline="always")
 def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
     """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
     ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
@@ -168,7 +178,7 @@ def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
     fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
 
 
-@jit
+@jit(inline="always")
 def cauchy_stress(fe, mu, kappa, bl, sig):
     """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
 
@@ -197,7 +207,7 @@ def cauchy_stress(fe, mu, kappa, bl, sig):
     return jac, iso, i1
 
 
-@jit
+@jit(inline="always")
 def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the Gauss points of a cell
     (its current over its reference volume; exactly with the 2x2 rule, which integrates
@@ -234,16 +244,17 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     return jbar
 
 
-@jit
+@jit(inline="always")
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
-    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
-    (``weights`` (n_gauss,): the cell's Gauss weights)."""
+    """out += scale * d2Jbar/dx2 (8, 8), upper triangle (:func:`add_btab_upper`), from the
+    data filled by :func:`mean_dilatation` (``weights`` (n_gauss,): the cell's Gauss
+    weights)."""
     total = weights.sum()
     for q in range(weights.shape[0]):
-        add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
+        add_btab_upper(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
-@jit
+@jit(inline="always")
 def centre_dilatation(xe, cell_data, m, g33_inv2, b0, hj0, bq, hjq, dj0_x, ds, hs, dj):
     """``J0`` of the F-bar energy of a cell and ``dJ0/dx`` into ``dj0_x`` (8,).
 
@@ -289,7 +300,7 @@ def centre_deformation(xe, cell_data, b, dalpha_x, want_dalpha):
     return f, centre_deformation_into(f, xe, cell_data, b, dalpha_x, want_dalpha)
 
 
-@jit
+@jit(inline="always")
 def centre_deformation_into(f, xe, cell_data, b, dalpha_x, want_dalpha):
     """:func:`centre_deformation` with ``f`` (5,) given: returns ``alpha``."""
     axisymmetric = cell_data.axisymmetric
