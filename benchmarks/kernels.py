@@ -59,10 +59,10 @@ KERNELS = ("energy", "residual", "linearize", "step residual", "step linearize")
 _CENTRE_J0 = 24 + 32 + 33 + 80  # metric, F at the centre, invariants, dJ0/dx = B^T dJ
 _POINT_ENERGY = 32 + 33 + 66 + 2  # F_q, invariants, phi and its derivatives, sum
 _POINT_GRADIENT = 160 + 56  # B^T ds, B^T dJ, the gradient sum
-_POINT_HESSIAN = 75 + 464 + 22 * 64  # H_s, H_J combined, B^T H B, the rank updates in (s, J, J0)
-_CENTRE_HESSIAN = 64 + 272  # B0^T H_J0 B0
-_LOCAL_ITERATION = 800  # centre stress and its 2 growth derivatives, the 2x2 update
-_STRESS_DX = 8 * 280  # the 8 node-coordinate derivatives of the centre stress
+_POINT_HESSIAN = 300 + 696 + 32  # H in f-space (s, J terms), B^T H B, the J0 cross vector
+_CENTRE_HESSIAN = 384 + 336  # the J0 rank terms, B0^T H_J0 B0
+_LOCAL_ITERATION = 180  # closed-form centre stress, its 2 growth derivatives, the 2x2 update
+_STRESS_DX = 8 * 92  # the 8 node-coordinate derivatives of the centre stress
 _POINT_MIXED = 420  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
 _CONDENSE = 96 + 256  # dG/dx and the rank-2 update of the tangent
 
@@ -74,12 +74,13 @@ def flop_estimate(
     ``n_gauss`` Gauss points per cell (4: the 2x2 rule, 2: the 1x2 rule).
 
     With 4 points: energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual adds 4
-    x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss point 75 (H_s,
-    H_J combined) + 464 (B^T H B over the non-zeros) + 64 x 22 (the second-derivative terms in
-    (s, J, J0)) and once 336 (B0^T H_J0 B0) = 9689. The growth step adds, per core cell, 800 per
-    local Newton iteration (centre stress, its growth derivatives, the 2x2 update) and for the
-    tangent 2240 (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop) and 352
-    (the condensation). ``growing_fraction`` of the cells are core cells.
+    x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize adds per Gauss point 300 (the
+    (s, J) second derivatives in f-space, a dense 5 x 5) + 696 (B^T H B over the non-zeros of B)
+    + 32 (the J0 cross vector), and once 384 (the rank terms in dJ0/dx) + 336 (B0^T H_J0 B0)
+    = 6397. The growth step adds, per core cell, 180 per local Newton iteration (the
+    closed-form centre stress, its growth derivatives, the 2x2 update) and for the tangent 736
+    (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop) and 352 (the
+    condensation). ``growing_fraction`` of the cells are core cells.
     """
     energy = _CENTRE_J0 + n_gauss * _POINT_ENERGY
     residual = energy + n_gauss * _POINT_GRADIENT

@@ -43,7 +43,7 @@ from .._jit import jit, stack_empty, unowned
 from .kernel_data import CellKernelData
 from .primitives import (  # CENTRE and mean_dilatation: part of this module's interface too
     CENTRE,  # noqa: F401
-    add_btab_upper,
+    add_btab,
     add_mean_dilatation_hessian,
     bt_vector,
     cauchy_stress,
@@ -53,7 +53,6 @@ from .primitives import (  # CENTRE and mean_dilatation: part of this module's i
     growth_constants,
     invariant_derivatives,
     mean_dilatation,  # noqa: F401
-    mirror_upper,
     planar_tensor,
     point_operator_into,
 )
@@ -343,18 +342,17 @@ def cell_energy_mixed(
                         + h_sj * (ds[i] * dj[j] + dj[i] * ds[j])
                         + h_jj * dj[i] * dj[j]
                     )
-            add_btab_upper(b, htot, w, hess)
+            add_btab(b, htot, w, hess)
     if want_hess:
         for r in range(8):
             v = dj0_x[r]
             z = cross_j0[r]
-            for c in range(r, 8):
+            for c in range(8):
                 hess[r, c] += z * dj0_x[c] + v * (cross_j0[c] + weight_h_j0j0 * dj0_x[c])
         if axisymmetric:
             add_mean_dilatation_hessian(bq, hjq, weights, weight_dphi_dj0, hess)
         else:
-            add_btab_upper(b0, hj0, weight_dphi_dj0, hess)
-        mirror_upper(hess)  # every part above is symmetric: only c >= r was added
+            add_btab(b0, hj0, weight_dphi_dj0, hess)
     return energy
 
 

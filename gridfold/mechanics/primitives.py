@@ -6,7 +6,7 @@
 * :func:`point_operator`: ``f = (F11, F12, F21, F22, F33)`` at one point and ``B = df/dx_e``;
 * :func:`invariant_derivatives`: ``s = |F G^-1|^2`` and ``J = det F`` with their
   f-derivatives;
-* :func:`bt_vector`, :func:`add_btab_upper`: ``B^T v`` and ``B^T A B`` in plain loops;
+* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops;
 * :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
   derivatives;
 * :func:`growth_constants`: ``det G``, ``G_33^-2`` and the exponents of the potential;
@@ -17,10 +17,11 @@
   :func:`add_mean_dilatation_hessian`), :func:`centre_dilatation` (``J0`` of the energy) and
   :func:`centre_deformation` (``F`` at the centre and the F-bar factor of the stress).
 
-The helpers called at every Gauss point are inlined into their callers by Numba
-(``inline="always"``): a call passes each array as a dozen scalars and checks the owner of
-each, which cost more than the helper's arithmetic (the energy kernel took 1.7 times as long
-with them called, benchmarks/kernels.py).
+The helpers are inlined into their callers by Numba (``inline="always"``): a call passes each
+array as a dozen scalars and checks the owner of each, which cost more than the helper's
+arithmetic (the energy kernel took 1.7 times as long with the Gauss-point helpers called, and
+the growth step's local update of a cell 1.4 times as long called as inlined,
+benchmarks/kernels.py).
 """
 
 import numpy as np
@@ -99,10 +100,8 @@ def invariant_derivatives(f, m, g33_inv2, axisymmetric, ds, hs, dj, hj):
 
 
 @jit(inline="always")
-def add_btab_upper(b, mat, scale, out):
-    """The upper triangle (column >= row) of out += scale * b.T @ mat @ b, for b (5, 8) and
-    a symmetric mat (5, 5), in plain loops (no BLAS call); the caller mirrors it once all
-    symmetric parts are added (:func:`mirror_upper`), which halves the work."""
+def add_btab(b, mat, scale, out):
+    """out += scale * b.T @ mat @ b for b (5, 8), mat (5, 5), in plain loops (no BLAS call)."""
     mat_b = stack_empty((5, 8))
     mat_b[:, :] = 0.0
     for i in range(5):
@@ -115,16 +114,8 @@ def add_btab_upper(b, mat, scale, out):
         for r in range(8):
             bir = b[i, r] * scale
             if bir != 0.0:
-                for c in range(r, 8):
+                for c in range(8):
                     out[r, c] += bir * mat_b[i, c]
-
-
-@jit(inline="always")
-def mirror_upper(out):
-    """Copy the upper triangle of the square ``out`` to its lower one."""
-    for r in range(out.shape[0]):
-        for c in range(r):
-            out[r, c] = out[c, r]
 
 
 @jit(inline="always")
@@ -246,12 +237,11 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
 
 @jit(inline="always")
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
-    """out += scale * d2Jbar/dx2 (8, 8), upper triangle (:func:`add_btab_upper`), from the
-    data filled by :func:`mean_dilatation` (``weights`` (n_gauss,): the cell's Gauss
-    weights)."""
+    """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
+    (``weights`` (n_gauss,): the cell's Gauss weights)."""
     total = weights.sum()
     for q in range(weights.shape[0]):
-        add_btab_upper(bq[q], hjq[q], scale * weights[q] / total, out)
+        add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
 @jit(inline="always")
