@@ -126,7 +126,7 @@ def potential_derivatives(s, jac, jac0, mu, kappa, det_growth, p, a, e):
     return phi, dphi, d2phi
 
 
-@jit(inline="always")
+@jit
 def cell_view(grid_data, cell):
     """The :class:`~gridfold.mechanics.kernel_data.CellKernelData` of ``cell`` (views)."""
     return CellKernelData(
@@ -142,7 +142,7 @@ def cell_view(grid_data, cell):
     )
 
 
-@jit(inline="always")
+@jit
 def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, powers):
     """Derivatives of ``dphi = (phi_s, phi_J, phi_J0)`` with respect to ``J_G = det G``
     (``det_growth``) at fixed
@@ -175,7 +175,7 @@ def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, power
     return d_s, d_j, d_j0
 
 
-@jit(inline="always")
+@jit
 def growth_metric_derivatives(growth_r, growth_t, e_r, e_t, axisymmetric, dm, dg33_inv2, d_det):
     """The derivatives in (G_r, G_t) of the growth data of the energy: ``dm`` (2, 2, 2) of the
     metric ``M = G^-T G^-1`` (last index: G_r, G_t), ``dg33_inv2`` (2,) of ``G_33^-2`` (zero
@@ -362,7 +362,7 @@ def gather_cell(x, connectivity, cell):
     return gather_cell_into(np.empty((4, 2)), x, connectivity, cell)
 
 
-@jit(inline="always")
+@jit
 def gather_cell_into(xe, x, connectivity, cell):
     """:func:`gather_cell` into ``xe`` (4, 2); returns ``xe``."""
     for node in range(4):
@@ -371,7 +371,7 @@ def gather_cell_into(xe, x, connectivity, cell):
     return xe
 
 
-@jit(inline="always")
+@jit
 def scatter_cell(
     cell, connectivity, free_index, csr_positions, grad, hess, want_hess, residual, csr_values
 ):

@@ -17,11 +17,13 @@
   :func:`add_mean_dilatation_hessian`), :func:`centre_dilatation` (``J0`` of the energy) and
   :func:`centre_deformation` (``F`` at the centre and the F-bar factor of the stress).
 
-The helpers are inlined into their callers by Numba (``inline="always"``): a call passes each
-array as a dozen scalars and checks the owner of each, which cost more than the helper's
-arithmetic (the energy kernel took 1.7 times as long with the Gauss-point helpers called, and
-the growth step's local update of a cell 1.4 times as long called as inlined,
-benchmarks/kernels.py).
+The helpers called at every Gauss point, and :func:`centre_deformation_into` (repeated by
+the local growth update of every core cell), are inlined into their callers by Numba
+(``inline="always"``): a call passes each array as a dozen scalars and checks the owner of
+each, which cost more than the helper's arithmetic (the energy kernel took 1.7 times as long
+with them called, benchmarks/kernels.py; the local update of a cell 1.4 times as long).
+The larger per-cell helpers stay calls: inlined into every kernel they made the test suite's
+compilation 20-30 % longer for no gain that stood out of this machine's noise.
 """
 
 import numpy as np
@@ -157,7 +159,7 @@ def growth_constants(growth_r, growth_t, axisymmetric):
     return growth_r * growth_t, 1.0, 1.0, 1.0 / 3.0, 1.0
 
 
-@jit(inline="always")
+@jit
 def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
     """``fe`` (3, 3) = F* = F G^-1 (eq 1) from ``f`` (5,) of :func:`point_operator` and
     ``ginv`` = G^-1 (2, 2); ``F*_33 = F_33 / G_t`` axisymmetric (``inv_gt`` = 1/G_t), 1 in
@@ -169,7 +171,7 @@ def elastic_deformation(f, ginv, inv_gt, axisymmetric, fe):
     fe[2, 2] = f[4] * inv_gt if axisymmetric else 1.0
 
 
-@jit(inline="always")
+@jit
 def cauchy_stress(fe, mu, kappa, bl, sig):
     """The Cauchy stress of the neo-Hookean energy (eqs 2-3) for the elastic deformation F*.
 
@@ -198,7 +200,7 @@ def cauchy_stress(fe, mu, kappa, bl, sig):
     return jac, iso, i1
 
 
-@jit(inline="always")
+@jit
 def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     """The weighted mean ``Jbar = sum_q w_q J_q / sum_q w_q`` over the Gauss points of a cell
     (its current over its reference volume; exactly with the 2x2 rule, which integrates
@@ -235,7 +237,7 @@ def mean_dilatation(xe, cell_data, bq, hjq, djbar_x):
     return jbar
 
 
-@jit(inline="always")
+@jit
 def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
     """out += scale * d2Jbar/dx2 (8, 8) from the data filled by :func:`mean_dilatation`
     (``weights`` (n_gauss,): the cell's Gauss weights)."""
@@ -244,7 +246,7 @@ def add_mean_dilatation_hessian(bq, hjq, weights, scale, out):
         add_btab(bq[q], hjq[q], scale * weights[q] / total, out)
 
 
-@jit(inline="always")
+@jit
 def centre_dilatation(xe, cell_data, m, g33_inv2, b0, hj0, bq, hjq, dj0_x, ds, hs, dj):
     """``J0`` of the F-bar energy of a cell and ``dJ0/dx`` into ``dj0_x`` (8,).
 
