@@ -18,7 +18,7 @@ condensed, ``dR/dx = K + (dR/dG)(dG/dx)``. That needs per cell
   local update and ``dG/dx`` by the implicit function theorem.
 
 Both are exact (analytic) derivatives, checked against central finite differences of the
-kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_kernels.py``.
+kernels in :mod:`gridfold.mechanics.kernels` by ``tests/test_growth_derivatives.py``.
 """
 
 import numpy as np
@@ -109,7 +109,7 @@ def cell_centre_stress_derivatives(xe, cell_data, growth_r, growth_t, d_dx, d_dg
     d_dgrowth : numpy.ndarray
         (2, 2), receives ``d(sigma_rr, sigma_tt) / d(G_r, G_t)``.
     want_dx : bool
-        Compute ``d_dx`` too (8 of the 10 forward-mode directions).
+        Compute ``d_dx`` too (the 8 node-coordinate directions).
 
     Returns
     -------
