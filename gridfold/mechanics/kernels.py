@@ -41,10 +41,12 @@ from numba import prange
 
 from .._jit import jit, stack_empty, unowned
 from .kernel_data import CellKernelData
-from .primitives import (  # CENTRE and mean_dilatation: part of this module's interface too
-    CENTRE,  # noqa: F401
+from .primitives import (  # mean_dilatation: part of this module's interface too
+    CENTRE,
     add_btab,
     add_mean_dilatation_hessian,
+    add_plane_strain_blocks,
+    add_plane_strain_curvature,
     bt_vector,
     cauchy_stress,
     centre_deformation,
@@ -59,16 +61,36 @@ from .primitives import (  # CENTRE and mean_dilatation: part of this module's i
 
 
 @jit(inline="always")
+def negative_power(x, p):
+    """``x^-p``; a division where ``p = 1`` (plane strain), else a ``pow`` (which costs
+    about eight divisions)."""
+    if p == 1.0:
+        return 1.0 / x
+    return x ** (-p)
+
+
+@jit(inline="always")
 def cell_powers(jac0, mu, det_growth, a):
     """The powers of the potential that are constant over a cell: ``(c, J0^a, J0^(-2/3),
     J0^(-5/3), J0^(-8/3))`` with ``c = (mu/2) det(G)^(5/3)`` (module docstring). Computed once
-    per cell, not at each Gauss point (a ``pow`` costs more than the rest of the potential)."""
+    per cell, not at each Gauss point, and from two ``pow`` calls (``J0^(-1/3)`` and
+    ``det(G)^(2/3)``; a ``pow`` costs more than the rest of the potential): ``a`` is 1/3 in
+    plane strain and 0 otherwise, both powers of ``J0^(-1/3)``."""
+    third = jac0 ** (-1.0 / 3.0)
+    j0_23 = third * third
+    j0_53 = j0_23 * j0_23 * third
+    if a == 0.0:
+        j0a = 1.0
+    elif a == 1.0 / 3.0:
+        j0a = 1.0 / third
+    else:
+        j0a = jac0**a
     return (
-        0.5 * mu * det_growth ** (5.0 / 3.0),
-        jac0**a,
-        jac0 ** (-2.0 / 3.0),
-        jac0 ** (-5.0 / 3.0),
-        jac0 ** (-8.0 / 3.0),
+        0.5 * mu * det_growth * det_growth ** (2.0 / 3.0),
+        j0a,
+        j0_23,
+        j0_53,
+        j0_53 * j0_23 * third,
     )
 
 
@@ -84,7 +106,7 @@ def potential_terms(s, jac, jac0, mu, kappa, det_growth, p, a, e, powers):
         (``phi_ss = 0``: phi is linear in s).
     """
     c, j0a, j0_23, j0_53, j0_83 = powers
-    jp = jac ** (-p)
+    jp = negative_power(jac, p)
     t1 = c * s * j0a * jp
     phi = (
         t1
@@ -165,7 +187,7 @@ def potential_growth_derivatives(s, jac, jac0, kappa, det_growth, p, a, e, power
         ``d phi_{s, J, J0} / d J_G``.
     """
     c, j0a, _, j0_53, _ = powers
-    jp = jac ** (-p)
+    jp = negative_power(jac, p)
     t1 = c * s * j0a * jp
     d_s = (5.0 / 3.0) * c * j0a * jp / det_growth
     d_j = -(5.0 / 3.0) * p * t1 / (jac * det_growth)
@@ -284,12 +306,18 @@ def cell_energy_mixed(
         hj_c = stack_empty((5, 5))
         ds_cx = stack_empty(8)
     htot = stack_empty((5, 5))
+    rank_u = stack_empty(8)
+    rank_v = stack_empty(8)
+    blocks_s = stack_empty((4, 4))  # plane strain: phi_s d2s/dx2, phi_J d2J/dx2 in node blocks
+    blocks_j = stack_empty((4, 4))
     f = stack_empty(5)
     weight_dphi_dj0 = 0.0
     weight_h_j0j0 = 0.0
     cross_j0 = stack_empty(8)  # sum_q w_q (phi_sJ0 ds_x + phi_JJ0 dJ_x)
     if want_hess:
         cross_j0[:] = 0.0
+        blocks_s[:, :] = 0.0
+        blocks_j[:, :] = 0.0
     powers = cell_powers(jac0, mu, det_growth, a)
     for q in range(weights.shape[0]):
         point_operator_into(f, b, xe, dndx[q], n_pts[q], inv_radius[q], axisymmetric)
@@ -328,21 +356,27 @@ def cell_energy_mixed(
             for r in range(8):
                 grad[r] += w * (d_s * ds_x[r] + d_j * dj_x[r] + d_j0 * dj0_x[r])
         if want_hess:
-            # the terms in (s, J) go through f-space, B^T (...) B: ds_x = B^T ds; those with
+            # phi's second derivatives give rank-2 terms in the x-vectors ds_x = B^T ds and
+            # dj_x: w (phi_sJ (ds_x dj_x^T + dj_x ds_x^T) + phi_JJ dj_x dj_x^T); those with
             # J0 are the same x-vector dJ0/dx at every point, summed over the points below
             weight_dphi_dj0 += w * d_j0
             weight_h_j0j0 += w * h_j0j0
             for r in range(8):
                 cross_j0[r] += w * (h_sj0 * ds_x[r] + h_jj0 * dj_x[r])
-            for i in range(5):
-                for j in range(5):
-                    htot[i, j] = (
-                        d_s * hs[i, j]
-                        + d_j * hj[i, j]
-                        + h_sj * (ds[i] * dj[j] + dj[i] * ds[j])
-                        + h_jj * dj[i] * dj[j]
-                    )
-            add_btab(b, htot, w, hess)
+                rank_u[r] = w * h_sj * ds_x[r]
+                rank_v[r] = rank_u[r] + w * h_jj * dj_x[r]
+            for r in range(8):
+                for c in range(8):
+                    hess[r, c] += dj_x[r] * rank_v[c] + rank_u[r] * dj_x[c]
+            # phi_s d2s/dx2 + phi_J d2J/dx2: through f-space (B^T H B) axisymmetric; in
+            # plane strain in node blocks, summed over the points and spread once below
+            if axisymmetric:
+                for i in range(5):
+                    for j in range(5):
+                        htot[i, j] = d_s * hs[i, j] + d_j * hj[i, j]
+                add_btab(b, htot, w, hess)
+            else:
+                add_plane_strain_curvature(dndx[q], m, 2.0 * w * d_s, w * d_j, blocks_s, blocks_j)
     if want_hess:
         for r in range(8):
             v = dj0_x[r]
@@ -351,8 +385,9 @@ def cell_energy_mixed(
                 hess[r, c] += z * dj0_x[c] + v * (cross_j0[c] + weight_h_j0j0 * dj0_x[c])
         if axisymmetric:
             add_mean_dilatation_hessian(bq, hjq, weights, weight_dphi_dj0, hess)
-        else:
-            add_btab(b0, hj0, weight_dphi_dj0, hess)
+        else:  # J0 = J at the centre: its d2J/dx2 in the same blocks
+            add_plane_strain_curvature(dndx[CENTRE], m, 0.0, weight_dphi_dj0, blocks_s, blocks_j)
+            add_plane_strain_blocks(blocks_s, blocks_j, hess)
     return energy
 
 

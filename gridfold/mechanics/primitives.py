@@ -6,7 +6,10 @@
 * :func:`point_operator`: ``f = (F11, F12, F21, F22, F33)`` at one point and ``B = df/dx_e``;
 * :func:`invariant_derivatives`: ``s = |F G^-1|^2`` and ``J = det F`` with their
   f-derivatives;
-* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops;
+* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops (``B`` of
+  :func:`point_operator`);
+  :func:`add_plane_strain_curvature`, :func:`add_plane_strain_blocks`: the curvature terms
+  of a plane-strain point's Hessian in node blocks, without ``B``;
 * :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
   derivatives;
 * :func:`growth_constants`: ``det G``, ``G_33^-2`` and the exponents of the potential;
@@ -121,13 +124,44 @@ def add_btab(b, mat, scale, out):
 
 
 @jit(inline="always")
+def add_plane_strain_curvature(dndx, m, scale_s, scale_j, blocks_s, blocks_j):
+    """The parts ``phi_s d2s/dx2`` and ``phi_J d2J/dx2`` of a plane-strain point's Hessian in
+    node blocks, without ``B``: with ``D = dndx`` (4, 2), ``s = |F G^-1|^2`` gives
+    ``d2s/dx_ai dx_bj = 2 delta_ij (D M D^T)_ab`` and ``J = det F`` gives
+    ``d2J/dx_a dy_b = A_ab = D_a0 D_b1 - D_a1 D_b0`` (``-A_ab`` for ``y_a, x_b``, 0 within
+    x or y). ``blocks_s`` (4, 4) += ``scale_s D M D^T``, ``blocks_j`` (4, 4) +=
+    ``scale_j A``; :func:`add_plane_strain_blocks` spreads them over the (8, 8) Hessian once
+    per cell (168 flops a point; ``B^T H B`` over the non-zeros of ``B`` took 696)."""
+    for a in range(4):
+        dm0 = scale_s * (dndx[a, 0] * m[0, 0] + dndx[a, 1] * m[1, 0])
+        dm1 = scale_s * (dndx[a, 0] * m[0, 1] + dndx[a, 1] * m[1, 1])
+        da0 = scale_j * dndx[a, 0]
+        da1 = scale_j * dndx[a, 1]
+        for b in range(4):
+            blocks_s[a, b] += dm0 * dndx[b, 0] + dm1 * dndx[b, 1]
+            blocks_j[a, b] += da0 * dndx[b, 1] - da1 * dndx[b, 0]
+
+
+@jit(inline="always")
+def add_plane_strain_blocks(blocks_s, blocks_j, out):
+    """``out`` (8, 8) += the node blocks of :func:`add_plane_strain_curvature`: ``blocks_s``
+    on the x-x and y-y entries, ``blocks_j`` on x-y and its negative on y-x."""
+    for a in range(4):
+        for b in range(4):
+            out[2 * a, 2 * b] += blocks_s[a, b]
+            out[2 * a + 1, 2 * b + 1] += blocks_s[a, b]
+            out[2 * a, 2 * b + 1] += blocks_j[a, b]
+            out[2 * a + 1, 2 * b] -= blocks_j[a, b]
+
+
+@jit(inline="always")
 def bt_vector(b, v, out):
-    """out = b.T @ v for b (5, 8)."""
-    for r in range(8):
-        acc = 0.0
-        for i in range(5):
-            acc += b[i, r] * v[i]
-        out[r] = acc
+    """out = b.T @ v for b (5, 8) of :func:`point_operator`, over its non-zeros only: an x
+    component of a node enters F11, F12 (and F33), a y component F21, F22."""
+    for node in range(4):
+        rx = 2 * node
+        out[rx] = b[0, rx] * v[0] + b[1, rx] * v[1] + b[4, rx] * v[4]
+        out[rx + 1] = b[2, rx + 1] * v[2] + b[3, rx + 1] * v[3]
 
 
 @jit(inline="always")
