@@ -76,6 +76,33 @@ def test_critical_modes_solve_the_generalized_problem():
     assert residual < 1e-6 * np.abs(dense).max() * np.linalg.norm(v)
 
 
+@pytest.mark.parametrize("shift", [0.97, 1.03])
+def test_spectrum_started_from_nearby_modes_is_the_cold_one(shift):
+    # Lanczos started from the modes of a nearby tau (as the refinement's trials are) finds
+    # the eigenpairs of the cold start, below and above the crossing, to its tolerance
+    pde = film_on_substrate(10.0, 1, 3.0)
+    tau = fs.wrinkling(10.0).growth - 1
+    n = pde.grid.n_cells
+    spectra = []
+    for t in (tau, shift * tau):
+        growth_r, growth_t = np.ones(n), np.ones(n)
+        pde.model.prescribed_growth(t, growth_r, growth_t)
+        pde.equilibrate(growth_r, growth_t)
+        spectra.append(bf.spectrum(pde.op, pde.u, 3))
+    warm = bf.spectrum(pde.op, pde.u, 3, start=spectra[0].modes)
+    cold = spectra[1]
+    scale = max(abs(m.eigenvalue) for m in cold.modes)
+    assert [m.eigenvalue for m in warm.modes] == pytest.approx(
+        [m.eigenvalue for m in cold.modes], abs=1e-8 * scale
+    )
+    assert warm.negative == cold.negative
+    for w, c in zip(warm.modes, cold.modes, strict=True):
+        # the same mode up to its sign (M-normalised both)
+        assert abs(np.vdot(w.displacement, c.displacement)) == pytest.approx(
+            np.vdot(c.displacement, c.displacement), rel=1e-6
+        )
+
+
 def test_locate_bifurcation_refines_the_crossing():
     pde = film_on_substrate(10.0, 1, 3.0)
     tau_exact = fs.wrinkling(10.0).growth - 1

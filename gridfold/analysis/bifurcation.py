@@ -128,7 +128,19 @@ class Spectrum:
         return -min(abs(m.eigenvalue) for m in self.modes)
 
 
-def spectrum(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> Spectrum:
+KRYLOV_DIMENSION = 40
+"""Lanczos vectors kept between restarts (at least 2 count + 1). The eigenvalues near zero
+of a soft core under a stiff cortex are clustered; 40 instead of 20 took 23 % fewer solves
+(881 against 1 146; beta = 1000, 13 624 cells)."""
+
+WARM_START_WEIGHT = 1e-2
+"""Weight of the fixed start vector added to earlier modes (:func:`spectrum`'s ``start``),
+so that no direction is missing from the start."""
+
+
+def spectrum(
+    op: HyperelasticOperator, u: np.ndarray, count: int = 6, start: list[Mode] | None = None
+) -> Spectrum:
     """The ``count`` eigenpairs of K v = lambda M v nearest zero at ``u`` and the inertia.
 
     With the diagonal M the problem is the standard one for K~ = M^-1/2 K M^-1/2
@@ -137,6 +149,11 @@ def spectrum(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> Spectru
     (:class:`ShiftedFactor`). Lanczos stops at a relative residual of 1e-10: the
     eigenvalues near zero are clustered (neighbouring wavenumbers) and the default
     machine-precision tolerance costs several times more restarts for nothing.
+
+    ``start``: modes of a nearby state (the previous trial of :func:`locate_bifurcation`);
+    Lanczos then starts from their sum (scaled to y) plus :data:`WARM_START_WEIGHT` times the
+    fixed start vector, instead of the fixed vector alone: near a crossing 226 instead of
+    374 solves (beta = 1000, 13 624 cells), the same eigenpairs to the tolerance.
     """
     matrix = op.tangent(u).astype(float)
     mass = lumped_mass(op)
@@ -153,9 +170,9 @@ def spectrum(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> Spectru
         sigma=sigma,
         which="LM",
         OPinv=inverse,
-        ncv=min(n - 1, max(2 * count + 1, 20)),
+        ncv=min(n - 1, max(2 * count + 1, KRYLOV_DIMENSION)),
         tol=1e-10,
-        v0=arpack_start_vector(n),
+        v0=_start_vector(op, root, start),
     )
     modes = []
     for k in np.argsort(values):
@@ -165,6 +182,19 @@ def spectrum(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> Spectru
         full = full.reshape(-1, dim)
         modes.append(Mode(float(values[k]), full, fitted_wavelength(op.grid, full)))
     return Spectrum(modes, factor.negative)
+
+
+def _start_vector(op: HyperelasticOperator, root: np.ndarray, start: list[Mode] | None):
+    """Lanczos's start in y = M^1/2 v (:func:`spectrum`): the fixed vector, or the sum of
+    the unit-scaled ``start`` modes plus a little of it."""
+    fixed = arpack_start_vector(len(root))
+    if not start:
+        return fixed
+    warm = np.zeros(len(root))
+    for mode in start:
+        y = root * mode.displacement.reshape(-1)[op.dofs.free_mask]
+        warm += y / np.linalg.norm(y)
+    return warm / np.linalg.norm(warm) + WARM_START_WEIGHT * fixed / np.linalg.norm(fixed)
 
 
 def critical_modes(op: HyperelasticOperator, u: np.ndarray, count: int = 6) -> list[Mode]:
@@ -279,6 +309,7 @@ class FrozenGrowthPath:
             raise ValueError(msg)
         self.pde, self.before, self.after, self.count = pde, before, after, int(count)
         self.evaluations = 0
+        self._last_modes: list[Mode] | None = None  # the start of the next trial's Lanczos
 
     def growth(self, tau: float) -> tuple[np.ndarray, np.ndarray]:
         """G_r, G_t at tau: log G interpolated, prescribed cells set exactly (eq 9)."""
@@ -290,11 +321,14 @@ class FrozenGrowthPath:
 
     def spectrum(self, tau: float, count: int | None = None) -> Spectrum:
         """Equilibrate at tau from the earlier state, then the ``count`` (default: the
-        path's) modes nearest zero and the inertia."""
+        path's) modes nearest zero and the inertia, Lanczos started from the previous
+        trial's modes (:func:`spectrum`)."""
         self.pde.u = self.before.u.copy()
         self.pde.equilibrate(*self.growth(tau))
         self.evaluations += 1
-        return spectrum(self.pde.op, self.pde.u, count or self.count)
+        found = spectrum(self.pde.op, self.pde.u, count or self.count, start=self._last_modes)
+        self._last_modes = found.modes
+        return found
 
 
 TRIAL_MODES = 3

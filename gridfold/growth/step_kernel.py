@@ -111,11 +111,11 @@ def local_residual_jacobian(
     a01 = -dtau_gamma * inv_4muf * d_dgrowth[0, 1] * gt
     a10 = -dtau_gamma * inv_4muf * d_dgrowth[1, 0] * gr
     a11 = 1.0 - dtau_gamma * inv_4muf * d_dgrowth[1, 1] * gt
-    det = a00 * a11 - a01 * a10
-    jac_inv[0, 0] = a11 / det
-    jac_inv[0, 1] = -a01 / det
-    jac_inv[1, 0] = -a10 / det
-    jac_inv[1, 1] = a00 / det
+    inv_det = 1.0 / (a00 * a11 - a01 * a10)
+    jac_inv[0, 0] = a11 * inv_det
+    jac_inv[0, 1] = -a01 * inv_det
+    jac_inv[1, 0] = -a10 * inv_det
+    jac_inv[1, 1] = a00 * inv_det
     return max(abs(local_residual[0]), abs(local_residual[1]))
 
 

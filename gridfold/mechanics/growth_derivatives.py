@@ -219,8 +219,12 @@ def centre_stress_derivatives(
     d_dgrowth[1, 1] = diso_t * dev_t + iso * (alpha2 * d * dv - dtrace_t / 3.0) + kappa * djac_t
     if not want_dx:
         return sigma_rr, sigma_tt
-    # node-coordinate directions: df = b[:, k] (F is linear in x), dalpha = dalpha_x[k]
+    # node-coordinate directions: df = b[:, k] (F is linear in x), dalpha = dalpha_x[k]; the
+    # reciprocals once, not five divisions per direction
     plane = alpha2 * inv_gr * inv_gt
+    inv_a = 1.0 / a
+    inv_d = 1.0 / d
+    diso_djac = -(5.0 / 3.0) * iso / jac
     for k in range(8):
         dmr0 = b[0, k] * e_r[0] + b[1, k] * e_r[1]
         dmr1 = b[2, k] * e_r[0] + b[3, k] * e_r[1]
@@ -238,9 +242,9 @@ def centre_stress_derivatives(
             dalpha2 = 0.0
         djac = (dalpha2 * det2 * inv_gr * inv_gt + plane * ddet2) * fe33 + jac_plane * dfe33
         dtrace = dalpha2 * (a * u + d * v) + alpha2 * (u * da + v * dd) + 2.0 * fe33 * dfe33
-        dq_r = u * da + v * (2.0 * c * dc - c * c * da / a) / a
-        dq_t = v * dd + u * (2.0 * c * dc - c * c * dd / d) / d
-        diso = -(5.0 / 3.0) * iso * djac / jac
+        dq_r = u * da + v * (2.0 * c * dc - c * c * da * inv_a) * inv_a
+        dq_t = v * dd + u * (2.0 * c * dc - c * c * dd * inv_d) * inv_d
+        diso = diso_djac * djac
         d_dx[0, k] = (
             diso * dev_r + iso * (dalpha2 * q_r + alpha2 * dq_r - dtrace / 3.0) + kappa * djac
         )

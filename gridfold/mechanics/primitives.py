@@ -8,7 +8,7 @@
   f-derivatives;
 * :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops (``B`` of
   :func:`point_operator`);
-  :func:`add_plane_strain_curvature`, :func:`add_plane_strain_blocks`: the curvature terms
+* :func:`add_plane_strain_curvature`, :func:`add_plane_strain_blocks`: the curvature terms
   of a plane-strain point's Hessian in node blocks, without ``B``;
 * :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
   derivatives;
