@@ -131,9 +131,10 @@ def test_locate_bifurcation_refines_the_crossing():
 
 
 @pytest.mark.slow
-# beta = 1000 on a core 1 lambda deep (27 000 cells) takes 250 CPU s; the mode decays as
+# beta = 1000 on a core 1 lambda deep (27 000 cells) takes 185 s (335 s before Lanczos kept
+# 40 vectors and started each trial from the last one's modes); the mode decays as
 # exp(-2 pi y/lambda), so the depth moves the crossing by 3e-4 (1.7 % below the theory on a
-# core 2 lambda deep: 44 000 cells, 600 CPU s; docs/stability.md)
+# core 2 lambda deep: 44 000 cells; docs/stability.md)
 @pytest.mark.parametrize(
     ("beta", "periods", "depth"), [(10.0, 10.0, 2.0), (100.0, 8.0, 2.0), (1000.0, 8.0, 1.0)]
 )
