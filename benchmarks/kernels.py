@@ -56,14 +56,14 @@ KERNELS = ("energy", "residual", "linearize", "step residual", "step linearize")
 # Flops of one plane-strain cell evaluation, counted from the loops of mechanics/kernels.py,
 # mechanics/primitives.py, mechanics/growth_derivatives.py and growth/step_kernel.py (a
 # multiply-add counts 2, the zeros a loop skips are not counted; pow, exp: 1 each).
-_CENTRE_J0 = 24 + 32 + 33 + 40  # metric, F at the centre, invariants, dJ0/dx = B^T dJ
+_CENTRE_J0 = 24 + 32 + 33 + 80  # metric, F at the centre, invariants, dJ0/dx = B^T dJ
 _POINT_ENERGY = 32 + 33 + 66 + 2  # F_q, invariants, phi and its derivatives, sum
-_POINT_GRADIENT = 80 + 56  # B^T ds, B^T dJ (over the non-zeros of B), the gradient sum
+_POINT_GRADIENT = 160 + 56  # B^T ds, B^T dJ, the gradient sum
 _POINT_HESSIAN = 40 + 256 + 168 + 32  # rank-2 vectors and update, curvature blocks, J0 vector
 _CENTRE_HESSIAN = 384 + 168 + 64  # the J0 rank terms, the centre's d2J blocks, their spread
 _LOCAL_ITERATION = 180  # closed-form centre stress, its 2 growth derivatives, the 2x2 update
 _STRESS_DX = 8 * 92  # the 8 node-coordinate derivatives of the centre stress
-_POINT_MIXED = 340  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
+_POINT_MIXED = 420  # d2E/dx dG in the energy's Gauss loop: 2 growth directions per point
 _CONDENSE = 96 + 256  # dG/dx and the rank-2 update of the tangent
 
 
@@ -73,15 +73,15 @@ def flop_estimate(
     """Floating-point operations of one cell evaluation of ``kernel`` (plane strain), with
     ``n_gauss`` Gauss points per cell (4: the 2x2 rule, 2: the 1x2 rule).
 
-    With 4 points: energy = J0 at the centre (129) + 4 Gauss points x 133 = 661; residual adds
-    4 x 136 (B^T ds, B^T dJ over the non-zeros of B, and the gradient sum) = 1205; linearize
+    With 4 points: energy = J0 at the centre (169) + 4 Gauss points x 133 = 701; residual adds
+    4 x 216 (B^T ds, B^T dJ and the gradient sum) = 1565; linearize
     adds per Gauss point 296 (the rank-2 terms of the (s, J) second derivatives in x-space:
     their two vectors and the 8 x 8 update) + 168 (phi_s d2s/dx2 and phi_J d2J/dx2 in 4 x 4
     node blocks) + 32 (the J0 cross vector), and once 384 (the rank terms in dJ0/dx) + 168 + 64
     (the centre's d2J0/dx2 in the same blocks, the blocks spread over the 8 x 8 Hessian)
-    = 3805. The growth step adds, per core cell, 180 per local Newton iteration (the
+    = 4165. The growth step adds, per core cell, 180 per local Newton iteration (the
     closed-form centre stress, its growth derivatives, the 2x2 update) and for the tangent 736
-    (the stress's x-derivatives), 4 x 340 (d2E/dx dG, in the Gauss loop) and 352 (the
+    (the stress's x-derivatives), 4 x 420 (d2E/dx dG, in the Gauss loop) and 352 (the
     condensation). ``growing_fraction`` of the cells are core cells.
     """
     energy = _CENTRE_J0 + n_gauss * _POINT_ENERGY

@@ -356,26 +356,33 @@ def cell_energy_mixed(
             for r in range(8):
                 grad[r] += w * (d_s * ds_x[r] + d_j * dj_x[r] + d_j0 * dj0_x[r])
         if want_hess:
-            # phi's second derivatives give rank-2 terms in the x-vectors ds_x = B^T ds and
-            # dj_x: w (phi_sJ (ds_x dj_x^T + dj_x ds_x^T) + phi_JJ dj_x dj_x^T); those with
-            # J0 are the same x-vector dJ0/dx at every point, summed over the points below
+            # the terms with J0 are the same x-vector dJ0/dx at every point, summed over the
+            # points below
             weight_dphi_dj0 += w * d_j0
             weight_h_j0j0 += w * h_j0j0
             for r in range(8):
                 cross_j0[r] += w * (h_sj0 * ds_x[r] + h_jj0 * dj_x[r])
-                rank_u[r] = w * h_sj * ds_x[r]
-                rank_v[r] = rank_u[r] + w * h_jj * dj_x[r]
-            for r in range(8):
-                for c in range(8):
-                    hess[r, c] += dj_x[r] * rank_v[c] + rank_u[r] * dj_x[c]
-            # phi_s d2s/dx2 + phi_J d2J/dx2: through f-space (B^T H B) axisymmetric; in
-            # plane strain in node blocks, summed over the points and spread once below
-            if axisymmetric:
+            if axisymmetric:  # the (s, J) terms through f-space: B^T H B
                 for i in range(5):
                     for j in range(5):
-                        htot[i, j] = d_s * hs[i, j] + d_j * hj[i, j]
+                        htot[i, j] = (
+                            d_s * hs[i, j]
+                            + d_j * hj[i, j]
+                            + h_sj * (ds[i] * dj[j] + dj[i] * ds[j])
+                            + h_jj * dj[i] * dj[j]
+                        )
                 add_btab(b, htot, w, hess)
             else:
+                # plane strain: phi's second derivatives are rank-2 terms in the x-vectors
+                # ds_x = B^T ds and dj_x, w (phi_sJ (ds_x dj_x^T + dj_x ds_x^T) + phi_JJ dj_x
+                # dj_x^T); phi_s d2s/dx2 + phi_J d2J/dx2 go to node blocks, summed over the
+                # points and spread once below
+                for r in range(8):
+                    rank_u[r] = w * h_sj * ds_x[r]
+                    rank_v[r] = rank_u[r] + w * h_jj * dj_x[r]
+                for r in range(8):
+                    for c in range(8):
+                        hess[r, c] += dj_x[r] * rank_v[c] + rank_u[r] * dj_x[c]
                 add_plane_strain_curvature(dndx[q], m, 2.0 * w * d_s, w * d_j, blocks_s, blocks_j)
     if want_hess:
         for r in range(8):

@@ -6,8 +6,7 @@
 * :func:`point_operator`: ``f = (F11, F12, F21, F22, F33)`` at one point and ``B = df/dx_e``;
 * :func:`invariant_derivatives`: ``s = |F G^-1|^2`` and ``J = det F`` with their
   f-derivatives;
-* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops (``B`` of
-  :func:`point_operator`);
+* :func:`bt_vector`, :func:`add_btab`: ``B^T v`` and ``B^T A B`` in plain loops;
 * :func:`add_plane_strain_curvature`, :func:`add_plane_strain_blocks`: the curvature terms
   of a plane-strain point's Hessian in node blocks, without ``B``;
 * :func:`planar_tensor`: ``G^-1`` and the metric ``G^-T G^-1`` (eq 4), and their
@@ -156,12 +155,12 @@ def add_plane_strain_blocks(blocks_s, blocks_j, out):
 
 @jit(inline="always")
 def bt_vector(b, v, out):
-    """out = b.T @ v for b (5, 8) of :func:`point_operator`, over its non-zeros only: an x
-    component of a node enters F11, F12 (and F33), a y component F21, F22."""
-    for node in range(4):
-        rx = 2 * node
-        out[rx] = b[0, rx] * v[0] + b[1, rx] * v[1] + b[4, rx] * v[4]
-        out[rx + 1] = b[2, rx + 1] * v[2] + b[3, rx + 1] * v[3]
+    """out = b.T @ v for b (5, 8)."""
+    for r in range(8):
+        acc = 0.0
+        for i in range(5):
+            acc += b[i, r] * v[i]
+        out[r] = acc
 
 
 @jit(inline="always")
