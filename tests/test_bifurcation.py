@@ -131,7 +131,7 @@ def test_locate_bifurcation_refines_the_crossing():
 
 
 @pytest.mark.slow
-# beta = 1000 on a core 1 lambda deep (27 000 cells) takes 185 s (335 s before Lanczos kept
+# beta = 1000 on a core 1 lambda deep (27 000 cells) takes 184 s (335 s before Lanczos kept
 # 40 vectors and started each trial from the last one's modes); the mode decays as
 # exp(-2 pi y/lambda), so the depth moves the crossing by 3e-4 (1.7 % below the theory on a
 # core 2 lambda deep: 44 000 cells; docs/stability.md)
